@@ -7,7 +7,7 @@
 //!
 //! Run: `cargo bench --bench failing_step`.
 
-use fmi2_runtime::solver::MAX_STEPS_PER_CALL;
+use fmu_runtime::solver::MAX_STEPS_PER_CALL;
 use fmu_test_support::bench::{cpu_seconds, pin_to_one_cpu};
 use fmu_test_support::fmi2_functions;
 use fmu_test_support::harness::{

@@ -11,7 +11,7 @@
 use std::f64::consts::PI;
 use std::hint::black_box;
 
-use fmi2_runtime::solver::{DormandPrince45, Ode, Solver};
+use fmu_runtime::solver::{DormandPrince45, Ode, Solver};
 use fmu_test_support::bench::{best_of_interleaved, pin_to_one_cpu};
 use inverted_pendulum::fmu::LOCAL_TOLERANCE;
 use inverted_pendulum::pendulum::{self, Parameters, State};

@@ -4,9 +4,9 @@
 
 use std::fmt::Write;
 
-use fmi2_model_description::{Causality, DefaultExperiment, Type};
-use fmi2_runtime::solver::{DormandPrince45, Ode, Solver};
-use fmi2_runtime::{FmuModel, scalar_variables};
+use fmu_model_description::{Causality, DefaultExperiment, Type};
+use fmu_runtime::solver::{DormandPrince45, Ode, Solver};
+use fmu_runtime::{FmuModel, scalar_variables};
 
 use crate::fmu::InvertedPendulum;
 use crate::pendulum::{self, Parameters, State};

@@ -1,16 +1,16 @@
 //! The InvertedPendulum FMU: its variables, each declared once, bound to
 //! the physics of [`crate::pendulum`]. This is the whole per-model part;
-//! everything FMI is in the runtime (crate `fmi2-runtime`).
+//! everything FMI is in the runtime (crate `fmu-runtime`).
 
 use std::f64::consts::PI;
 
-use fmi2_model_description::{
+use fmu_model_description::{
     BaseUnit, DefaultExperiment, DisplayUnit, EnumerationItem, EnumerationType, ModelInfo,
     ScalarVariable as Sv, UnitDefinition, si,
 };
 
-use fmi2_runtime::solver::{DormandPrince45, Rk4, Rosenbrock23, Solver};
-use fmi2_runtime::{FmuModel, LOG_CATEGORIES, Variable};
+use fmu_runtime::solver::{DormandPrince45, Rk4, Rosenbrock23, Solver};
+use fmu_runtime::{FmuModel, LOG_CATEGORIES, Variable};
 
 use crate::pendulum::{self, Parameters, State};
 
@@ -153,10 +153,10 @@ impl FmuModel for InvertedPendulum {
             "inverted-pendulum FMI runtime (Rust) ",
             env!("CARGO_PKG_VERSION")
         ),
-        model_exchange: Some(fmi2_runtime::capabilities::MODEL_EXCHANGE),
-        co_simulation: fmi2_runtime::capabilities::CO_SIMULATION,
-        fmi3_model_exchange: Some(fmi2_runtime::capabilities::FMI3_MODEL_EXCHANGE),
-        fmi3_co_simulation: fmi2_runtime::capabilities::FMI3_CO_SIMULATION,
+        model_exchange: Some(fmu_runtime::capabilities::MODEL_EXCHANGE),
+        co_simulation: fmu_runtime::capabilities::CO_SIMULATION,
+        fmi3_model_exchange: Some(fmu_runtime::capabilities::FMI3_MODEL_EXCHANGE),
+        fmi3_co_simulation: fmu_runtime::capabilities::FMI3_CO_SIMULATION,
         units: UNITS,
         enumeration_types: &[SOLVER_TYPE],
         log_categories: LOG_CATEGORIES,
@@ -364,7 +364,7 @@ impl FmuModel for InvertedPendulum {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use fmi2_runtime::{Access, check_declarations, scalar_variables};
+    use fmu_runtime::{Access, check_declarations, scalar_variables};
 
     #[test]
     fn declarations_follow_the_standard() {
@@ -378,13 +378,13 @@ mod tests {
         for v in InvertedPendulum::VARIABLES {
             match (v.meta.ty, v.access) {
                 (
-                    fmi2_model_description::Type::Real { start: Some(s), .. },
+                    fmu_model_description::Type::Real { start: Some(s), .. },
                     Access::Real { get, .. },
                 ) => {
                     assert_eq!(get(&model).to_bits(), s.to_bits(), "{}", v.meta.name)
                 }
                 (
-                    fmi2_model_description::Type::Enumeration { start: Some(s), .. },
+                    fmu_model_description::Type::Enumeration { start: Some(s), .. },
                     Access::Integer { get, .. },
                 ) => assert_eq!(get(&model), s, "{}", v.meta.name),
                 _ => {}
@@ -412,8 +412,8 @@ mod tests {
     /// that is not the GUID; FMI 2.0 does not see the indicator.
     #[test]
     fn fmi3_adds_the_bound_indicator_and_keeps_the_numbering() {
-        let guid = fmi2_runtime::with_model_description::<InvertedPendulum, _>(|md| md.guid());
-        fmi2_runtime::with_fmi3_model_description::<InvertedPendulum, _>(|md| {
+        let guid = fmu_runtime::with_model_description::<InvertedPendulum, _>(|md| md.guid());
+        fmu_runtime::with_fmi3_model_description::<InvertedPendulum, _>(|md| {
             for (vr, v) in scalar_variables::<InvertedPendulum>().iter().enumerate() {
                 assert_eq!(md.value_reference(v.name), Some(vr as u32), "{}", v.name);
             }
@@ -438,7 +438,7 @@ mod tests {
         let info = InvertedPendulum::INFO;
         let mut vars = scalar_variables::<InvertedPendulum>();
         let md = |vars: &[Sv]| {
-            fmi2_model_description::ModelDescription {
+            fmu_model_description::ModelDescription {
                 info: &info,
                 variables: vars,
             }

@@ -10,7 +10,7 @@
 //!   the FMU's documentation page, its picture, and the reference files of
 //!   the tutorial's experiment, which `src/bin/` prints for build-fmu with
 //!   the model description;
-//! - the FMI 2.0 runtime (crate `fmi2-runtime`): the instance and its state
+//! - the FMI 2.0 runtime (crate `fmu-runtime`): the instance and its state
 //!   machine, FMU states, logging, the C boundary, and the integrators.
 //!
 //! The C API is exported by the one line at the bottom of this file.
@@ -25,12 +25,12 @@
 //! ```compile_fail,E0133
 //! #![forbid(unsafe_code)]
 //! use inverted_pendulum::fmu::InvertedPendulum;
-//! fmi2_runtime::__private::fmi2::free_instance::<InvertedPendulum>(64 as *mut std::ffi::c_void);
+//! fmu_runtime::__private::fmi2::free_instance::<InvertedPendulum>(64 as *mut std::ffi::c_void);
 //! ```
 //!
 //! ```compile_fail,E0133
 //! #![forbid(unsafe_code)]
-//! use fmi2_runtime::__private::fmi2::{Call, Status, call};
+//! use fmu_runtime::__private::fmi2::{Call, Status, call};
 //! use inverted_pendulum::fmu::InvertedPendulum;
 //! call::<InvertedPendulum>(64 as *mut std::ffi::c_void, Call::Reset, String::new, |_| {
 //!     Ok(Status::Ok)
@@ -39,7 +39,7 @@
 //!
 //! ```compile_fail,E0603
 //! // The instance, the FMU-state format and the state table are not public.
-//! use fmi2_runtime::snapshot;
+//! use fmu_runtime::snapshot;
 //! ```
 
 #[cfg(feature = "describe")]
@@ -49,5 +49,5 @@ pub mod experiment;
 pub mod fmu;
 pub mod pendulum;
 
-fmi2_runtime::export_fmi2!(fmu::InvertedPendulum);
-fmi2_runtime::export_fmi3!(fmu::InvertedPendulum);
+fmu_runtime::export_fmi2!(fmu::InvertedPendulum);
+fmu_runtime::export_fmi3!(fmu::InvertedPendulum);

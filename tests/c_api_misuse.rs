@@ -669,7 +669,7 @@ fn status_queries_and_version_strings() {
 /// position in `VARIABLES` plus one, `time` 0; so are the solver items.
 #[test]
 fn value_references_match_the_declarations() {
-    use fmi2_runtime::FmuModel;
+    use fmu_runtime::FmuModel;
     use inverted_pendulum::fmu::InvertedPendulum;
     let md = &PENDULUM.description;
     let (time, declared) = md.variables.split_first().unwrap();

@@ -9,7 +9,7 @@
 //! Prints `rhs <count> x <bits> theta <bits>`: the benchmark checks the bits
 //! against the FMU's own run, so that the count is of the FMU's work.
 
-use fmi2_runtime::{Access, FmuModel};
+use fmu_runtime::{Access, FmuModel};
 use inverted_pendulum::fmu::InvertedPendulum as M;
 
 fn set(model: &mut M, name: &str, value: f64) {

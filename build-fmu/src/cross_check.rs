@@ -6,7 +6,7 @@
 use std::path::Path;
 
 /// The exporting tool's name and version in the cross-check tree.
-pub const TOOL: &str = "fmi2-runtime-rs";
+pub const TOOL: &str = "fmu-runtime-rs";
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 
 /// The files of a model's reference experiment, as its describe binary

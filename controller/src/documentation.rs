@@ -2,8 +2,8 @@
 
 use std::fmt::Write;
 
-use fmi2_model_description::Type;
-use fmi2_runtime::{FmuModel, scalar_variables};
+use fmu_model_description::Type;
+use fmu_runtime::{FmuModel, scalar_variables};
 
 use crate::fmu::StateFeedback;
 

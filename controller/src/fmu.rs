@@ -2,9 +2,9 @@
 //! control law. It has no continuous states: the output follows the inputs
 //! at every instant (direct feedthrough).
 
-use fmi2_model_description::{DefaultExperiment, ModelInfo, ScalarVariable as Sv, Variability, si};
-use fmi2_runtime::solver::{DormandPrince45, Solver};
-use fmi2_runtime::{FmuModel, LOG_CATEGORIES, Variable};
+use fmu_model_description::{DefaultExperiment, ModelInfo, ScalarVariable as Sv, Variability, si};
+use fmu_runtime::solver::{DormandPrince45, Solver};
+use fmu_runtime::{FmuModel, LOG_CATEGORIES, Variable};
 use nalgebra::SVector;
 
 use crate::law::Gains;
@@ -49,7 +49,7 @@ macro_rules! gain {
 /// A tunable parameter.
 const fn tunable(meta: Sv, get: fn(&StateFeedback) -> f64, set: fn(&mut StateFeedback, f64)) -> V {
     V::real(
-        meta.causality(fmi2_model_description::Causality::Parameter)
+        meta.causality(fmu_model_description::Causality::Parameter)
             .variability(Variability::Tunable),
         get,
         Some(set),
@@ -78,11 +78,11 @@ impl FmuModel for StateFeedback {
         version: env!("CARGO_PKG_VERSION"),
         copyright: "",
         license: "MIT",
-        generation_tool: concat!("fmi2-runtime (Rust) ", env!("CARGO_PKG_VERSION")),
+        generation_tool: concat!("fmu-runtime (Rust) ", env!("CARGO_PKG_VERSION")),
         model_exchange: None,
-        co_simulation: fmi2_runtime::capabilities::CO_SIMULATION,
+        co_simulation: fmu_runtime::capabilities::CO_SIMULATION,
         fmi3_model_exchange: None,
-        fmi3_co_simulation: fmi2_runtime::capabilities::FMI3_CO_SIMULATION,
+        fmi3_co_simulation: fmu_runtime::capabilities::FMI3_CO_SIMULATION,
         units: &[
             si::S,
             si::M,
@@ -188,7 +188,7 @@ mod tests {
 
     #[test]
     fn declarations_follow_the_standard() {
-        fmi2_runtime::check_declarations::<StateFeedback>().unwrap();
+        fmu_runtime::check_declarations::<StateFeedback>().unwrap();
     }
 
     /// FMI 3.0 counts tunable parameters among the knowns of an output
@@ -196,7 +196,7 @@ mod tests {
     /// inputs. No Model Exchange, no event indicator.
     #[test]
     fn fmi3_force_depends_on_inputs_and_gains() {
-        fmi2_runtime::with_fmi3_model_description::<StateFeedback, _>(|md| {
+        fmu_runtime::with_fmi3_model_description::<StateFeedback, _>(|md| {
             let vr = |n| md.value_reference(n).unwrap();
             let ms = md.structure();
             assert_eq!(ms.outputs.len(), 1);

@@ -12,5 +12,5 @@ pub mod documentation;
 pub mod fmu;
 pub mod law;
 
-fmi2_runtime::export_fmi2!(fmu::StateFeedback);
-fmi2_runtime::export_fmi3!(fmu::StateFeedback);
+fmu_runtime::export_fmi2!(fmu::StateFeedback);
+fmu_runtime::export_fmi3!(fmu::StateFeedback);

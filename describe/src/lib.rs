@@ -17,7 +17,7 @@
 use std::io::Write;
 use std::process::ExitCode;
 
-use fmi2_runtime::{
+use fmu_runtime::{
     FmuModel, check_declarations, with_fmi3_model_description, with_model_description,
 };
 

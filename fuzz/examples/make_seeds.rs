@@ -2,9 +2,9 @@
 //! fuzz/) rewrites seeds/deserialize/*, seeds/call_sequence/* and
 //! seeds/call_sequence3/*.
 
-use fmi2_fuzz::calls::Op;
-use fmi2_fuzz::calls3::{self, Op as Op3, vr3};
-use fmi2_fuzz::*;
+use fmu_fuzz::calls::Op;
+use fmu_fuzz::calls3::{self, Op as Op3, vr3};
+use fmu_fuzz::*;
 use std::path::Path;
 
 fn write(dir: &Path, name: &str, bytes: &[u8]) {

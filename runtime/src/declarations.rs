@@ -4,7 +4,7 @@
 //! description, and the check of the declarations against the standard's
 //! rules and against the model itself.
 
-use fmi2_model_description::{
+use fmu_model_description::{
     BaseType, Causality, Fmi3Description, ModelDescription, ScalarVariable,
 };
 

@@ -1,7 +1,8 @@
-//! The FMI 2.0 runtime shared by this workspace's FMUs (Model Exchange and
-//! Co-Simulation), generic over a model ([`FmuModel`]). A model crate
-//! declares its variables and its equations, and exports the C API with one
-//! line, `fmi2_runtime::export_fmi2!(MyModel);`.
+//! The FMI runtime shared by this workspace's FMUs: the whole C API of FMI
+//! 2.0 and FMI 3.0 (Model Exchange and Co-Simulation) from one binary,
+//! generic over a model ([`FmuModel`]). A model crate declares its variables
+//! and its equations, and exports the C API with one line,
+//! `fmu_runtime::export_fmi2!(MyModel);`.
 //!
 //! What a model crate uses:
 //!
@@ -59,9 +60,9 @@ pub use declarations::{
     check_declarations, scalar_variables, with_fmi3_model_description, with_model_description,
 };
 pub use fmi2::c_types;
-pub use fmi2_model_description::ModelInfo;
 /// The C types of the FMI 3.0 headers, for importers written in Rust.
 pub use fmi3::c_types as fmi3_c_types;
+pub use fmu_model_description::ModelInfo;
 pub use logging::LOG_CATEGORIES;
 pub use model::{Access, FmuModel, Variable};
 
@@ -70,7 +71,7 @@ pub use model::{Access, FmuModel, Variable};
 /// `max_output_derivative_order: 1` when its outputs are not linear in the
 /// states and inputs, or no Model Exchange).
 pub mod capabilities {
-    use fmi2_model_description::{
+    use fmu_model_description::{
         CoSimulationCapabilities, Fmi3CoSimulationCapabilities, Fmi3ModelExchangeCapabilities,
         ModelExchangeCapabilities,
     };

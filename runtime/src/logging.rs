@@ -5,7 +5,7 @@
 
 use std::ffi::CStr;
 
-use fmi2_model_description::LogCategory;
+use fmu_model_description::LogCategory;
 
 use crate::status::Status;
 

@@ -2,7 +2,7 @@
 //! variable list, each variable declared once with its accessors.
 //! [`crate::declarations`] derives everything else from the list.
 
-use fmi2_model_description::{Causality, Initial, ModelInfo, ScalarVariable, Variability};
+use fmu_model_description::{Causality, Initial, ModelInfo, ScalarVariable, Variability};
 
 use crate::solver::{Solver, StateVector};
 

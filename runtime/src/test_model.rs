@@ -2,7 +2,7 @@
 //! model crate: a driven harmonic oscillator (two states, an input, a
 //! bound) and a stateless gain (the outputs follow the inputs).
 
-use fmi2_model_description::{
+use fmu_model_description::{
     BaseUnit, DefaultExperiment, ModelInfo, ScalarVariable as Sv, UnitDefinition,
 };
 use nalgebra::{SVector, Vector2};
@@ -27,7 +27,7 @@ const fn info(name: &'static str) -> ModelInfo {
         version: "0",
         copyright: "",
         license: "MIT",
-        generation_tool: "fmi2-runtime tests",
+        generation_tool: "fmu-runtime tests",
         model_exchange: Some(crate::capabilities::MODEL_EXCHANGE),
         co_simulation: crate::capabilities::CO_SIMULATION,
         fmi3_model_exchange: Some(crate::capabilities::FMI3_MODEL_EXCHANGE),

@@ -1,7 +1,7 @@
 //! Directional derivatives and output derivatives, from the partials each
 //! unknown declares (no finite differences).
 
-use fmi2_model_description::{Causality, Variability};
+use fmu_model_description::{Causality, Variability};
 
 use super::Simulation;
 use super::values::name_of;

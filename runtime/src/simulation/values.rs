@@ -1,7 +1,7 @@
 //! Getting and setting variables: value references checked, every value
 //! checked before any is applied, parameters checked by the model on a copy.
 
-use fmi2_model_description::{Causality, ModelInfo, Type};
+use fmu_model_description::{Causality, ModelInfo, Type};
 
 use super::Simulation;
 use crate::declarations::variable;

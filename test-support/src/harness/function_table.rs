@@ -60,7 +60,7 @@ macro_rules! function_table {
         }
 
         #[doc = concat!("The [`", stringify!($table), "`] of the module `$api` that ",
-            "`fmi2_runtime`'s export macro wrote, e.g. `", stringify!($fill),
+            "`fmu_runtime`'s export macro wrote, e.g. `", stringify!($fill),
             "!(inverted_pendulum::fmi", $version, "_api)`.")]
         #[macro_export]
         macro_rules! $fill {

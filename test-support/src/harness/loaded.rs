@@ -5,7 +5,7 @@
 
 use std::ffi::CString;
 
-use fmi2_runtime::FmuModel;
+use fmu_runtime::FmuModel;
 
 use super::states::LiveStates;
 

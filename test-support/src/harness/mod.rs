@@ -21,8 +21,8 @@ mod xml;
 use std::ffi::{CStr, CString, c_int};
 use std::ptr;
 
-use fmi2_runtime::FmuModel;
-pub use fmi2_runtime::c_types::*;
+use fmu_runtime::FmuModel;
+pub use fmu_runtime::c_types::*;
 
 pub use functions::Fmi2Functions;
 pub use library::SharedLibrary;
@@ -43,7 +43,7 @@ impl Description for ModelDescription {
     }
 
     fn xml_of<M: FmuModel>() -> String {
-        fmi2_runtime::with_model_description::<M, _>(|md| md.to_xml("2026-01-01T00:00:00Z"))
+        fmu_runtime::with_model_description::<M, _>(|md| md.to_xml("2026-01-01T00:00:00Z"))
     }
 
     fn token(&self) -> &str {

@@ -13,7 +13,7 @@ mod values;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::ptr;
 
-use fmi2_model_description::Causality;
+use fmu_model_description::Causality;
 
 use super::c_types::*;
 use super::sink::Fmi3Sink;

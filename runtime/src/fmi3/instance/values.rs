@@ -3,7 +3,7 @@
 //! the intermediate variables, and the continuous states that FMI 3.0.2
 //! lets Continuous-Time Mode set.
 
-use fmi2_model_description::{Causality, Type, Variability};
+use fmu_model_description::{Causality, Type, Variability};
 
 use super::super::states::MachineState;
 use super::super::{Fmi3, Instance};

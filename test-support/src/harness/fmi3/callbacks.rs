@@ -10,7 +10,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Mutex, MutexGuard, PoisonError};
 
-use fmi2_runtime::fmi3_c_types::*;
+use fmu_runtime::fmi3_c_types::*;
 
 /// One `logMessage` call.
 #[derive(Debug, Clone, PartialEq)]

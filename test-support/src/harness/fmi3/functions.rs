@@ -4,7 +4,7 @@
 
 use std::ffi::c_char;
 
-use fmi2_runtime::fmi3_c_types::*;
+use fmu_runtime::fmi3_c_types::*;
 
 use crate::harness::function_table::function_table;
 

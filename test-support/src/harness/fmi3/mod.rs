@@ -12,8 +12,8 @@ pub mod model_description;
 use std::ffi::{CStr, CString};
 use std::ptr;
 
-use fmi2_runtime::FmuModel;
-pub use fmi2_runtime::fmi3_c_types::*;
+use fmu_runtime::FmuModel;
+pub use fmu_runtime::fmi3_c_types::*;
 
 pub use callbacks::{Env3, OnUpdate, Record3, Reply, Update, UpdateArgs};
 pub use functions::Fmi3Functions;
@@ -33,7 +33,7 @@ impl Description for ModelDescription3 {
     }
 
     fn xml_of<M: FmuModel>() -> String {
-        fmi2_runtime::with_fmi3_model_description::<M, _>(|md| md.to_xml("2026-01-01T00:00:00Z"))
+        fmu_runtime::with_fmi3_model_description::<M, _>(|md| md.to_xml("2026-01-01T00:00:00Z"))
     }
 
     fn token(&self) -> &str {
