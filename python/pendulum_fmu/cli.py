@@ -14,12 +14,14 @@ import argparse
 import importlib
 import sys
 
+from pendulum_fmu.argtypes import UsageError
+
 #: (command words, module of pendulum_fmu, one-line help)
 COMMANDS = [
-    ("open-loop", "open_loop", "the tutorial's open-loop experiment through fmpy"),
-    ("animate", "animate", "animate a result CSV (GIF, strip PNG, MP4)"),
-    ("linearize", "linearize", "trim and linearise the FMU (A, B, C, D, transfer functions)"),
-    ("closed-loop", "closed_loop", "the closed loop with the LQR controller under four masters"),
+    ("open-loop", "open_loop.cli", "the tutorial's open-loop experiment through fmpy"),
+    ("animate", "animate.cli", "animate a result CSV (GIF, strip PNG, MP4)"),
+    ("linearize", "linearize.cli", "trim and linearise the FMU (A, B, C, D, transfer functions)"),
+    ("closed-loop", "closed_loop.cli", "the closed loop with the LQR controller, four masters"),
     ("sweep", "sweep", "parameter sweeps of the closed or open loop on Dask"),
     ("bench accuracy", "bench.accuracy", "accuracy and conservation against the reference"),
     ("bench fmpy", "bench.fmpy_overhead", "fmpy's own overhead per communication step"),
@@ -29,11 +31,20 @@ COMMANDS = [
 ]
 
 
+class Parser(argparse.ArgumentParser):
+    """argparse with the command's bad-input contract: a refused argument is one line on
+    stderr (`pendulum-fmu open-loop: argument --h: invalid value '0' (allowed: ...)`) and
+    exit code 2, without the usage block."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: {message}\n")
+
+
 def parser(argv=None) -> argparse.ArgumentParser:
     """The parser; only the module of the command in argv is imported and configured (so
     that `pendulum-fmu open-loop` does not import scipy, Dask and libcosim)."""
     words = [w for w in (sys.argv[1:] if argv is None else argv) if not w.startswith("-")]
-    ap = argparse.ArgumentParser(
+    ap = Parser(
         prog="pendulum-fmu",
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -58,13 +69,19 @@ def parser(argv=None) -> argparse.ArgumentParser:
             mod = importlib.import_module(f"pendulum_fmu.{module}")
             p.description = (mod.__doc__ or help_text).strip()
             mod.configure(p)
-            p.set_defaults(command=mod.command)
+            p.set_defaults(command=mod.command, prog=p.prog)
     return ap
 
 
 def main(argv=None) -> int:
+    """Parse, run; a UsageError (pendulum_fmu.argtypes) anywhere in the command becomes its
+    one line on stderr and exit code 2."""
     args = parser(argv).parse_args(argv)
-    return args.command(args)
+    try:
+        return args.command(args)
+    except UsageError as e:
+        print(f"{args.prog}: {e}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

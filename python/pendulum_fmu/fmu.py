@@ -303,11 +303,13 @@ class Instance:
     def __exit__(self, *exc):
         self.free()
 
-    def close(self):
-        """fmi2Terminate where the state allows it, fmi2FreeInstance, and the library
-        released (fmpy's freeInstance)."""
+    def close(self, terminate: bool = True):
+        """fmi2Terminate (when `terminate`: the caller knows the state allows it, i.e. the
+        instance was initialized and no call returned fmi2Error since), fmi2FreeInstance, and
+        the library released (fmpy's freeInstance)."""
         if self.fmu.component is not None:
-            self.raw("fmi2Terminate", self.c)
+            if terminate:
+                self.raw("fmi2Terminate", self.c)
             self.fmu.freeInstance()
             self.fmu.component = None
 

@@ -144,6 +144,7 @@ def run(
     rows = np.full((n + 1, len(COLUMNS)), np.nan)
     every = max(1, n // 100)  # progress: every 1 % of the steps
     where, t = "instantiate", 0.0
+    res = {}
 
     def sample(inst, names):  # values, and with derivatives orders 1 and 2
         vals = inst.get(*names)
@@ -254,9 +255,12 @@ def run(
                 except FMICallException:
                     pass
     finally:
-        if not reuse:
+        if not reuse:  # fmi2Terminate only where the state allows it: after initialization,
+            #             and not after fmi2Error/fmi2Fatal (state error/fatal)
+            failed = res.get("info", {}).get("status_code", 0) >= 3
+            initialized = where == "step" and not failed
             for s in (pend, ctrl):
-                s.close()
+                s.close(terminate=initialized)
                 s.model.cleanup()
     ok = ~np.isnan(rows[:, 0])
     tt = np.arange(n + 1) * h

@@ -13,7 +13,9 @@ The functions read the environment when called, so a test or a worker can set it
 
 from __future__ import annotations
 
+import contextlib
 import os
+import tempfile
 from pathlib import Path
 
 #: The repository: the package lives in REPO/python/pendulum_fmu (installed editable).
@@ -69,3 +71,20 @@ def missing(*files: Path) -> str | None:
         if not Path(f).is_file():
             return f"FMU not found: {f} ({BUILD_HINT})"
     return None
+
+
+@contextlib.contextmanager
+def replacing(path):
+    """A temporary file beside `path` (the same suffix, so that writers that go by it still
+    do) to write into; it replaces `path` when the block ends, and is removed when the block
+    raises.  So a file is either whole or not there: never half-written."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

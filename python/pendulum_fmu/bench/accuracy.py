@@ -5,18 +5,16 @@ nothing (the tests assert looser bounds).
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
-from pendulum_fmu import paths
+from pendulum_fmu import argtypes, paths
 from pendulum_fmu import reference as ref
 from pendulum_fmu.experiments import pulse_input, simulate
 from pendulum_fmu.fmu import Model
 
 
 def configure(ap):
-    ap.add_argument("--fmu", type=Path, default=paths.pendulum_fmu())
+    ap.add_argument("--fmu", type=argtypes.fmu_file, default=paths.pendulum_fmu())
 
 
 def command(a) -> int:

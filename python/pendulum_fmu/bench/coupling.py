@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pendulum_fmu import argtypes
 from pendulum_fmu import closed_loop as CL
 from pendulum_fmu import reference as ref
 from pendulum_fmu.angles import phi_of
@@ -32,13 +33,26 @@ def errors(res, Y):
     return float(np.abs(res.x - Y[:, 0]).max()), float(np.abs(res.phi - phi_of(Y[:, 2])).max())
 
 
+def _steps(text):
+    """h1,h2,...: communication steps in (0, 1] s."""
+    try:
+        return [argtypes.check_number(s, "", 0.0, 1.0, lo_open=True) for s in text.split(",")]
+    except argtypes.UsageError:
+        raise argtypes.UsageError("--steps", text, "steps h1,h2,... each in (0, 1] s") from None
+
+
 def configure(ap):
-    ap.add_argument("--steps", default="0.001,0.005,0.02", help="communication steps [s]")
+    ap.add_argument(
+        "--steps",
+        type=argtypes.arg_type(_steps, "steps"),
+        default="0.001,0.005,0.02",
+        help="communication steps [s], each > 0 and at most 1 s",
+    )
     ap.add_argument("--no-others", action="store_true", help="only our own master")
 
 
 def command(a) -> int:
-    steps = [float(s) for s in a.steps.split(",")]
+    steps = a.steps if isinstance(a.steps, list) else _steps(a.steps)
     rows = []
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:

@@ -13,9 +13,8 @@ from __future__ import annotations
 
 import time
 from ctypes import c_double, c_uint
-from pathlib import Path
 
-from pendulum_fmu import paths
+from pendulum_fmu import argtypes, paths
 from pendulum_fmu.experiments import INTERVAL as H
 from pendulum_fmu.experiments import PULSE_AMPLITUDE, STOP_TIME, pulse_input, simulate
 from pendulum_fmu.fmu import Model
@@ -92,8 +91,8 @@ def bench_raw(model, solver):
 
 
 def configure(ap):
-    ap.add_argument("--fmu", type=Path, default=paths.pendulum_fmu())
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--fmu", type=argtypes.fmu_file, default=paths.pendulum_fmu())
+    ap.add_argument("--repeat", type=argtypes.count(1), default=3)
     ap.add_argument(
         "--solver",
         type=int,

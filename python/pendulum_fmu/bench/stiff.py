@@ -12,14 +12,16 @@ from dataclasses import asdict
 import numpy as np
 from fmpy.fmi1 import FMICallException
 
-from pendulum_fmu import paths
+from pendulum_fmu import argtypes, paths
 from pendulum_fmu import reference as ref
 from pendulum_fmu.experiments import free_motion
 from pendulum_fmu.fmu import Model
 
 
 def configure(ap):
-    ap.add_argument("--repeat", type=int, default=3, help="best of N runs (default 3)")
+    ap.add_argument(
+        "--repeat", type=argtypes.count(1), default=3, help="best of N runs (default 3)"
+    )
 
 
 def _best_run(repeat, model, y0, h, t_end, params, solver):

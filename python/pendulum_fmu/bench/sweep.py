@@ -28,6 +28,7 @@ import time
 
 import numpy as np
 
+from pendulum_fmu import argtypes
 from pendulum_fmu import sweep as S
 from pendulum_fmu.fmu import LOGBOOK
 
@@ -41,8 +42,12 @@ def digests(rows, bounded_only=False):
 
 def configure(ap):
     ap.add_argument("--study", choices=tuple(S.STUDIES), default="roa")
-    ap.add_argument("--n", type=int, default=12, help="grid points per axis (default 12)")
-    ap.add_argument("--repeat", type=int, default=1, help="rounds; the best of each variant")
+    ap.add_argument(
+        "--n", type=argtypes.count(2), default=12, help="grid points per axis (default 12)"
+    )
+    ap.add_argument(
+        "--repeat", type=argtypes.count(1), default=1, help="rounds; the best of each variant"
+    )
     ap.add_argument(
         "--diverging",
         action="store_true",

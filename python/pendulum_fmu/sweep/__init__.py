@@ -51,7 +51,8 @@ message, worker, seconds, metrics), written row by row as the runs arrive (appen
 flushed: a client that is lost leaves every row it had), and, for 2-D grids, a heat-map PNG.
 --resume continues a sweep from its CSV: the cases already in it are not run again.
 
-Metrics, closed loop: t_reached, x_end, phi_end, F_end, max_abs_phi, max_abs_F,
+Metrics, closed loop: t_reached, x_end, phi_end, F_end, max_abs_phi, max_abs_F, effort (the
+  control effort, the integral of F^2 dt over the run, N^2 s),
   settling_time (2 % band: the last time |x - r| > 2 % of |r| after r_time, minus r_time
   (r = 0: a band of 2 % of x_tol); NaN if still outside at the end or the run did not
   complete), caught (status ok and, at the
@@ -116,6 +117,7 @@ from pendulum_fmu.sweep.runs import (
     run_batch,
     run_case,
 )
+from pendulum_fmu.sweep.study import Study, describe
 
 __all__ = [
     "Abandoned",
@@ -124,6 +126,8 @@ __all__ = [
     "METRICS",
     "STATUSES",
     "STUDIES",
+    "Study",
+    "describe",
     "command",
     "configure",
     "divergence_guard",

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pendulum_fmu import paths
+from pendulum_fmu.argtypes import Declared, UsageError, check_number, declared
 from pendulum_fmu.fmu import Model
 
 INITIAL = ("x0", "v0", "phi0", "omega0")
@@ -54,6 +55,7 @@ METRICS = {
         "F_end",
         "max_abs_phi",
         "max_abs_F",
+        "effort",
         "settling_time",
         "caught",
         "digest",
@@ -70,6 +72,7 @@ class Inputs:
     controller: tuple[str, ...]  # the controller's parameters
     units: dict  # input name -> unit
     outputs: tuple[str, ...]  # the pendulum's inputs and outputs (the open loop records them)
+    declared: dict  # parameter name -> argtypes.Declared (type, min, max, items)
 
     @property
     def known(self) -> set[str]:
@@ -88,6 +91,7 @@ def _inputs(pendulum_fmu: str, controller_fmu: str) -> Inputs:
         tuple(ctrl.names("parameter")),
         {k: u for k, u in units.items() if u},
         tuple(pend.names("input") + pend.names("output")),
+        {**declared(pend), **declared(ctrl)},
     )
 
 
@@ -112,13 +116,92 @@ def resolve(case: dict, known: Inputs | None = None) -> dict:
     return {**DEFAULTS[mode], **case, "mode": mode}
 
 
+#: the experiment's inputs and what each allows: (lo, hi, lo_open, hi_open) of a finite number
+EXPERIMENT_RULES = {
+    "h": (0.0, None, True, False),
+    "t_end": (0.0, None, True, False),
+    "tolerance": (0.0, 1.0, True, True),
+    "r": (None, None, False, False),
+    "r_time": (0.0, None, False, False),
+    "phi_tol": (0.0, None, True, False),
+    "x_tol": (0.0, None, True, False),
+    "pulse": (None, None, False, False),
+    "pulse_width": (0.0, None, True, False),
+    "guard_x": (0.0, None, True, False),
+    "guard_F": (0.0, None, False, False),
+    **dict.fromkeys(INITIAL, (None, None, False, False)),
+}
+SWITCHES = ("guard",)  # 1: on, 0: off
+
+
+def parse_value(key: str, text, known: Inputs | None = None, argument: str = "--set"):
+    """The value of one input of a case from text (or a number): a parameter by its declared
+    type and bounds (argtypes.Declared), an experiment input by EXPERIMENT_RULES, mode closed
+    or open, a switch 0 or 1.  UsageError(argument, "key=text", what is allowed) otherwise,
+    also for a key that is no input."""
+    known = known or inputs()
+    given = f"{key}={text}"
+    if key == "mode":
+        if str(text) not in DEFAULTS:
+            raise UsageError(argument, given, "mode=closed or mode=open")
+        return str(text)
+    if key in known.declared:
+        d: Declared = known.declared[key]
+        try:
+            return d.parse(text, argument)
+        except UsageError as e:
+            raise UsageError(argument, given, f"{key}: {e.allowed}") from None
+    if key in SWITCHES:
+        if str(text).strip() in ("0", "1", "0.0", "1.0"):
+            return float(text)
+        raise UsageError(argument, given, f"{key}=1 (on) or {key}=0 (off)")
+    if key in EXPERIMENT_RULES:
+        lo, hi, lo_open, hi_open = EXPERIMENT_RULES[key]
+        try:
+            return check_number(text, argument, lo, hi, lo_open, hi_open)
+        except UsageError as e:
+            raise UsageError(argument, given, f"{key}: {e.allowed}") from None
+    raise UsageError(argument, given, "a known input: " + ", ".join(sorted(known.known)))
+
+
+def check_case(case: dict, known: Inputs | None = None, where: dict | None = None) -> dict:
+    """The case resolved (resolve) and checked as a whole: every value as parse_value does,
+    t_end >= h (at least one step), no controller parameter in an open loop.  Returns the
+    resolved case; UsageError otherwise, naming the argument that set the key (where: key ->
+    argument, e.g. {"t_end": "--set"})."""
+    known = known or inputs()
+    where = where or {}
+    for k, v in case.items():
+        parse_value(k, v, known, where.get(k, "--set"))
+    if case.get("mode") == "open":
+        ctrl = [k for k in case if k in known.controller]
+        if ctrl:
+            k = ctrl[0]
+            raise UsageError(
+                where.get(k, "--set"), f"{k}={case[k]}", "no controller parameter with mode open"
+            )
+    c = resolve(case, known)
+    if c["t_end"] < c["h"]:
+        raise UsageError(
+            where.get("t_end") or where.get("h") or "--t-end",
+            f"t_end={c['t_end']:g}",
+            f"t_end >= h = {c['h']:g} s (at least one step)",
+        )
+    return c
+
+
 def grid_cases(axes: dict, fixed: dict | None = None) -> list[dict]:
-    """Full grid: every combination of the axes' values (first axis slowest), plus `fixed`."""
+    """Full grid: every combination of the axes' values (first axis slowest), plus `fixed`.
+    Values keep their type (an Integer parameter's stay int); numpy numbers become float."""
     names = list(axes)
     return [
-        {**(fixed or {}), **dict(zip(names, map(float, combo)))}
+        {**(fixed or {}), **dict(zip(names, map(_plain, combo)))}
         for combo in itertools.product(*(axes[n] for n in names))
     ]
+
+
+def _plain(v):
+    return v if isinstance(v, int | str) else float(v)
 
 
 def random_cases(ranges: dict, n: int, seed: int = 0, fixed: dict | None = None) -> list[dict]:

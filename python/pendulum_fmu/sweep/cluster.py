@@ -22,6 +22,34 @@ def prepare_client(client, pendulum_fmu=None, controller_fmu=None) -> str:
     return plugin.name
 
 
+class Unreachable(Exception):
+    """No scheduler answers at the address given."""
+
+
+CONNECT_TIMEOUT = 10.0  # s
+
+
+def connect(address: str, timeout: float = CONNECT_TIMEOUT):
+    """A distributed.Client of the running scheduler at address; Unreachable (one line, no
+    traceback of distributed's) when none answers within timeout seconds."""
+    import logging
+
+    from distributed import Client
+
+    log = logging.getLogger("distributed")
+    level = log.level
+    log.setLevel(logging.CRITICAL)  # its retries would each log an error
+    try:
+        return Client(address, timeout=timeout)
+    except (OSError, TimeoutError) as e:
+        raise Unreachable(
+            f"the address of a running scheduler; none answered within {timeout:g} s "
+            f"({type(e).__name__})"
+        ) from None
+    finally:
+        log.setLevel(level)
+
+
 def local_cluster(workers=2):
     import logging
 
@@ -70,7 +98,7 @@ def run_sweep(
     own = []
     if client is None:
         if scheduler:
-            client = Client(scheduler)
+            client = connect(scheduler)
         else:
             cluster = local_cluster(workers)
             own.append(cluster)

@@ -178,6 +178,9 @@ def closed_metrics(res: master.Result, c: dict) -> dict:
         "F_end": float(F[-1]),
         "max_abs_phi": float(np.abs(phi).max()),
         "max_abs_F": float(np.abs(F).max()),
+        # the control effort: F is held over each step [t_k, t_k + h] (the last F is the
+        # force of a step not taken)
+        "effort": float(np.sum(F[:-1] ** 2) * c["h"]),
         "settling_time": settling,
         "caught": bool(
             res.status == "ok" and abs(phi[-1]) < c["phi_tol"] and abs(x[-1] - r_end) < c["x_tol"]

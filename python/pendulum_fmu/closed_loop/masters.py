@@ -1,48 +1,11 @@
-"""The closed loop of the CTMS inverted pendulum (InvertedPendulum.fmu + the LQR controller
-StateFeedback.fmu) under four co-simulation masters.
-
-The experiment (pendulum_fmu.experiments): the pendulum starts 0.1 rad off upright
-(theta = pi + 0.1) at rest, the reference r of the cart position steps from 0 to 0.2 m at
-t = 1 s, communication step 1 ms, 10 s.
-
-Masters
-  own        pendulum_fmu.master: our fixed-step master on fmpy's FMU2Slave.  Jacobi with
-             the controller's direct feedthrough resolved at every communication point, so F
-             is a zero-order hold of the control law; --derivatives exchanges output/input
-             derivatives (F extrapolated over the step).
-  libcosim   OSP libcosim (libcosimpy): both FMUs as local slaves, five connections, theta
-             set with real_initial_value, the r step by an override manipulator at t = 1 s.
-             Its fixed-step algorithm reads each output right after the FMU's doStep and sets
-             inputs just before the next one, so the controller's F reaches the pendulum one
-             step late (F on [t, t + h] from y(t - h)).
-  container  fmpy.container_fmu: one system FMU ClosedLoopContainer.fmu (input r, parameter
-             theta0, outputs x, phi, F; fixed internal step = h) made from the two FMUs,
-             checked with fmpy's validate_fmu, simulated with fmpy.simulate_fmu.  Its
-             coupling is the zero-order hold too (it copies the connections in their order
-             after every internal step, so F follows y at once), but the outer input r
-             reaches the pendulum one step late: r = 0.2 set at t = 1 s reaches the
-             controller at once, yet F is copied to the pendulum only after the step
-             [1 s, 1.001 s].
-  ssp        libcosim loading target/fmu/ClosedLoop.ssp (CosimExecution.from_ssp_file), then
-             as libcosim.  libcosim applies SSP parameter sets only to parameters and inputs,
-             so the SSD's theta = pi + 0.1 (theta is an output with initial="exact") is
-             skipped with a warning; the runner sets it with real_initial_value.
-
-A failing step: --fmax 1 --phi-max 0.5 (the force limit lets the pendulum fall, the
-pendulum's DoStep returns fmi2Discard past 0.5 rad; each master reports it as a status).
-
-The command writes OUT/closed_loop_<master>.csv (time,x,phi,F) and OUT/closed_loop.png (cart
-position and pendulum angle; with --master all, every master in one figure), and prints
-settling figures: the 2 % settling time of x after the r step, the overshoot, final x and
-max |phi| after 4 s.  Exit status 0 when the run ended OK, 1 when a step failed.
-
-From Python: run_own, run_libcosim, run_ssp, run_container return master.Result;
-settling(res) the figures.
-"""
+"""The four masters of the closed loop (no plotting, no command line); see
+pendulum_fmu.closed_loop."""
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
 import shutil
 import sys
 import tempfile
@@ -62,21 +25,39 @@ MASTERS = ("own", "libcosim", "container", "ssp")
 # ---- own master -------------------------------------------------------------------------
 
 
-def run_own(h=1e-3, t_end=10.0, fmax=None, phi_max=None, **kw) -> Result:
-    return master.run(
-        h=h,
-        t_end=t_end,
-        pendulum_params=None if phi_max is None else {"phiMax": phi_max},
-        controller_params=None if fmax is None else {"Fmax": fmax},
-        **kw,
-    )
+def parameters(fmax=None, phi_max=None, pendulum_params=None, controller_params=None):
+    """(pendulum's, controller's) parameters: the dicts given, with phiMax = phi_max and
+    Fmax = fmax where those are given."""
+    pp, cp = dict(pendulum_params or {}), dict(controller_params or {})
+    if phi_max is not None:
+        pp["phiMax"] = float(phi_max)
+    if fmax is not None:
+        cp["Fmax"] = float(fmax)
+    return pp, cp
+
+
+def run_own(
+    h=1e-3, t_end=10.0, fmax=None, phi_max=None, pendulum_params=None, controller_params=None, **kw
+) -> Result:
+    pp, cp = parameters(fmax, phi_max, pendulum_params, controller_params)
+    return master.run(h=h, t_end=t_end, pendulum_params=pp, controller_params=cp, **kw)
 
 
 # ---- libcosim -----------------------------------------------------------------------------
 
 
-def _libcosim(ex, pend, ctrl, h, t_end, fmax, phi_max, set_theta=True, r_step_time=R_STEP_TIME):
-    """Connect (unless from SSP), set start values, run with the r step; -> Result."""
+def _initial(ex, slave, ref, value):
+    """A start value by its Python type (float: Real, bool: Boolean, int: Integer)."""
+    if isinstance(value, bool):
+        return ex.boolean_initial_value(slave, ref, value)
+    if isinstance(value, int):
+        return ex.integer_initial_value(slave, ref, value)
+    return ex.real_initial_value(slave, ref, float(value))
+
+
+def _libcosim(ex, pend, ctrl, h, t_end, pp, cp, set_theta=True, r_step_time=R_STEP_TIME):
+    """Set start values, run with the r step; -> Result.  The values must be those the FMUs
+    accept (pendulum_fmu.admission): libcosim aborts the process on an FMU's refusal."""
     from libcosimpy._internal import get_last_error_message
     from libcosimpy.CosimEnums import CosimExecutionState, CosimVariableType
     from libcosimpy.CosimManipulator import CosimManipulator
@@ -85,10 +66,9 @@ def _libcosim(ex, pend, ctrl, h, t_end, fmax, phi_max, set_theta=True, r_step_ti
     P, C = _references(ex, pend), _references(ex, ctrl)
     if set_theta:
         assert ex.real_initial_value(pend, P["theta"], THETA0), get_last_error_message()
-    if fmax is not None:
-        assert ex.real_initial_value(ctrl, C["Fmax"], float(fmax)), get_last_error_message()
-    if phi_max is not None:
-        assert ex.real_initial_value(pend, P["phiMax"], float(phi_max)), get_last_error_message()
+    for slave, refs, values in ((pend, P, pp), (ctrl, C, cp)):
+        for name, value in values.items():
+            assert _initial(ex, slave, refs[name], value), get_last_error_message()
     n = int(round(t_end / h))
     ts = CosimObserver.create_time_series(buffer_size=n + 10)
     assert ex.add_observer(ts)
@@ -150,10 +130,54 @@ def _quiet():
     log_output_level(CosimLogLevel.ERROR)  # the default is TRACE/DEBUG
 
 
-def run_libcosim(h=1e-3, t_end=10.0, fmax=None, phi_max=None) -> Result:
+#: what libcosim logs in every run that is no fault: its FMI Library asks for a start value
+#: on the independent variable `time`, which FMI 2.0 forbids (fmpy's validator agrees)
+KNOWN_NOISE = "[FMI Library: FMI2XML] Start attribute is required"
+NOISE_NOTE = (
+    "libcosim's FMI Library logged '" + KNOWN_NOISE + "' {n} time(s), hidden: a false alarm "
+    "about the variable time, on which FMI 2.0 forbids a start value"
+)
+
+
+@contextlib.contextmanager
+def known_noise_hidden(info: dict):
+    """Run a block with file descriptor 2 (where libcosim's C++ logs) captured; afterwards
+    every captured line goes to stderr but KNOWN_NOISE, whose count goes to info["noise"]."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            n = 0
+            for line in tmp.read().decode("utf-8", "replace").splitlines(keepends=True):
+                if KNOWN_NOISE in line:
+                    n += 1
+                else:
+                    sys.stderr.write(line)
+            info["noise"] = info.get("noise", 0) + n
+
+
+def run_libcosim(
+    h=1e-3, t_end=10.0, fmax=None, phi_max=None, pendulum_params=None, controller_params=None
+) -> Result:
     """libcosim's fixed-step algorithm, execution built by hand.  Note: libcosim aborts the
-    whole process when an FMU returns fmi2Error during initialization (run such cases in a
-    subprocess)."""
+    whole process when an FMU returns fmi2Error during initialization: check the values
+    first (pendulum_fmu.admission), as `pendulum-fmu closed-loop` does, or run such cases in
+    a subprocess.  Its known noise is hidden; Result.info["noise"] counts it."""
+    pp, cp = parameters(fmax, phi_max, pendulum_params, controller_params)
+    info = {}
+    with known_noise_hidden(info):
+        res = _run_libcosim(h, t_end, pp, cp)
+    res.info.update(info)
+    return res
+
+
+def _run_libcosim(h, t_end, pp, cp) -> Result:
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimSlave import CosimLocalSlave
 
@@ -169,36 +193,56 @@ def run_libcosim(h=1e-3, t_end=10.0, fmax=None, phi_max=None) -> Result:
     for name in master.MEASURED:
         assert ex.connect_real_variables(pend, P[name], ctrl, C[name]) == 0
     assert ex.connect_real_variables(ctrl, C["F"], pend, P["F"]) == 0
-    return _libcosim(ex, pend, ctrl, h, t_end, fmax, phi_max)
+    return _libcosim(ex, pend, ctrl, h, t_end, pp, cp)
 
 
-def run_ssp(h=1e-3, t_end=10.0, fmax=None, phi_max=None, ssp_file=None, set_theta=True) -> Result:
+SSP_STEP = 1e-3  # s: the SSD's FixedStepAlgorithm baseStepSize
+
+
+def run_ssp(
+    h=SSP_STEP,
+    t_end=10.0,
+    fmax=None,
+    phi_max=None,
+    ssp_file=None,
+    set_theta=True,
+    pendulum_params=None,
+    controller_params=None,
+) -> Result:
     """libcosim on the SSP: components, connections, parameter sets and the algorithm
-    (FixedStepAlgorithm, baseStepSize 1 ms) from the .ssd.  h must equal the SSD's step."""
+    (FixedStepAlgorithm, baseStepSize 1 ms) from the .ssd.  h must equal the SSD's step.
+    As run_libcosim: check the values first; the known noise is hidden."""
     from libcosimpy.CosimExecution import CosimExecution
 
-    _quiet()
-    if abs(h - 1e-3) > 1e-15:
+    if abs(h - SSP_STEP) > 1e-15:
         raise ValueError("the SSD's FixedStepAlgorithm has baseStepSize 1 ms")
-    ex = CosimExecution.from_ssp_file(ssp_path=str(ssp_file or paths.ssp_file()))
-    pend = ex.slave_index_from_instance_name("pendulum")
-    ctrl = ex.slave_index_from_instance_name("controller")
-    return _libcosim(ex, pend, ctrl, h, t_end, fmax, phi_max, set_theta=set_theta)
+    pp, cp = parameters(fmax, phi_max, pendulum_params, controller_params)
+    info = {}
+    with known_noise_hidden(info):
+        _quiet()
+        ex = CosimExecution.from_ssp_file(ssp_path=str(ssp_file or paths.ssp_file()))
+        pend = ex.slave_index_from_instance_name("pendulum")
+        ctrl = ex.slave_index_from_instance_name("controller")
+        res = _libcosim(ex, pend, ctrl, h, t_end, pp, cp, set_theta=set_theta)
+    res.info.update(info)
+    return res
 
 
 # ---- fmpy container FMU ---------------------------------------------------------------------
 
 
-def build_container(out: Path, h=1e-3, fmax=None, phi_max=None) -> Path:
+def build_container(
+    out: Path, h=1e-3, fmax=None, phi_max=None, pendulum_params=None, controller_params=None
+) -> Path:
     """ClosedLoopContainer.fmu from the two FMUs with fmpy.container_fmu (fmpy 0.3.32).
 
     Outer interface: input r, parameter theta0 (-> pendulum.theta), outputs x, phi, F;
-    the fixed internal step is h.  fmax/phi_max become the start values of the parameters
-    Fmax/phiMax mapped to the inner FMUs.  Two workarounds for fmpy 0.3.32: the
-    connections' variables are typed "Float64" (fmpy copies "Real" into container.json,
-    which the container binary refuses at instantiation), and the outer model description
-    lists Outputs and InitialUnknowns (validate_fmu needs them).  And keep variableMappings
-    in the order of modelVariables (see below)."""
+    the fixed internal step is h.  fmax/phi_max and the (Real) parameters given become
+    outer parameters of the same names, mapped to the inner FMUs'.  Two workarounds for
+    fmpy 0.3.32: the connections' variables are typed "Float64" (fmpy copies "Real" into
+    container.json, which the container binary refuses at instantiation), and the outer
+    model description lists Outputs and InitialUnknowns (validate_fmu needs them).  And keep
+    variableMappings in the order of modelVariables (see below)."""
     from fmpy import read_model_description
     from fmpy.container_fmu.cli import create_container_fmu
     from fmpy.container_fmu.config import Component, Configuration, Connection
@@ -233,14 +277,12 @@ def build_container(out: Path, h=1e-3, fmax=None, phi_max=None) -> Path:
     time = outer("time", "independent")
     r = outer("r", "input", 0.0)
     params = {"theta0": (outer("theta0", "parameter", THETA0, "fixed", "exact"), pend, P["theta"])}
-    if fmax is not None:
-        params["Fmax"] = (outer("Fmax", "parameter", fmax, "fixed", "exact"), ctrl, C["Fmax"])
-    if phi_max is not None:
-        params["phiMax"] = (
-            outer("phiMax", "parameter", phi_max, "fixed", "exact"),
-            pend,
-            P["phiMax"],
-        )
+    pp, cp = parameters(fmax, phi_max, pendulum_params, controller_params)
+    for comp, inner, values in ((pend, P, pp), (ctrl, C, cp)):
+        for name, value in values.items():
+            if inner[name].type != "Real":
+                raise ValueError(f"{name}: the container takes Real parameters only")
+            params[name] = (outer(name, "parameter", value, "fixed", "exact"), comp, inner[name])
     outs = {n: outer(n, "output", initial="calculated") for n in ("x", "phi", "F")}
     md = ModelDescription(
         fmiVersion="2.0",
@@ -291,7 +333,15 @@ def build_container(out: Path, h=1e-3, fmax=None, phi_max=None) -> Path:
     return out
 
 
-def run_container(h=1e-3, t_end=10.0, fmax=None, phi_max=None, fmu=None) -> Result:
+def run_container(
+    h=1e-3,
+    t_end=10.0,
+    fmax=None,
+    phi_max=None,
+    fmu=None,
+    pendulum_params=None,
+    controller_params=None,
+) -> Result:
     """Simulate the container FMU with fmpy.simulate_fmu (output interval h).  A failing
     inner step makes fmpy raise (FMICallException); it is returned as status "error" or
     "discard" with fmpy's message."""
@@ -301,7 +351,9 @@ def run_container(h=1e-3, t_end=10.0, fmax=None, phi_max=None, fmu=None) -> Resu
     own = fmu is None
     if own:
         tmp = Path(tempfile.mkdtemp(prefix="closed_loop_container_"))
-        fmu = build_container(tmp / "ClosedLoopContainer.fmu", h, fmax, phi_max)
+        fmu = build_container(
+            tmp / "ClosedLoopContainer.fmu", h, fmax, phi_max, pendulum_params, controller_params
+        )
     reached = [0.0]
 
     def step_finished(time, recorder):
@@ -345,9 +397,6 @@ def run_container(h=1e-3, t_end=10.0, fmax=None, phi_max=None, fmu=None) -> Resu
 RUNNERS = {"own": run_own, "libcosim": run_libcosim, "container": run_container, "ssp": run_ssp}
 
 
-# ---- figures ------------------------------------------------------------------------------
-
-
 def settling(res: Result, band=0.02, r_step_time=R_STEP_TIME):
     """2 % settling time of x after the r step (the last time |x - 0.2| > 2 % of 0.2, minus
     the step time), overshoot in %, final x, max |phi| after t = 4 s."""
@@ -366,85 +415,28 @@ def settling(res: Result, band=0.02, r_step_time=R_STEP_TIME):
     }
 
 
-def plot(results: dict, path: Path):
-    import matplotlib
+def monolithic(h=1e-3, t_end=10.0, pendulum_params=None, controller_params=None) -> Result:
+    """The monolithic reference of the closed loop: the same plant and the controller's law
+    held over each communication step (zero-order hold), integrated as one system by scipy
+    (pendulum_fmu.reference.zoh, rtol = atol = 1e-12), with the parameters given (those the
+    reference knows: M m b l I g, K1..K4 Nbar Fmax)."""
+    from dataclasses import fields
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from pendulum_fmu import reference as R
+    from pendulum_fmu.angles import phi_of
 
-    fig, (a1, a2) = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
-    for name, res in results.items():
-        a1.plot(res.t, res.x, label=name)
-        a2.plot(res.t, np.degrees(res.phi), label=name)
-    a1.axhline(R_STEP, color="grey", lw=0.5, ls="--")
-    a1.set_ylabel("cart position x [m]")
-    a2.set_ylabel("pendulum angle phi [deg]\n(from upright)")
-    a2.set_xlabel("time [s]")
-    a1.legend()
-    a1.set_title("Closed loop: LQR state feedback, r: 0 -> 0.2 m at t = 1 s, theta(0) = pi + 0.1")
-    for a in (a1, a2):
-        a.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-def configure(ap):
-    ap.add_argument("--master", choices=MASTERS + ("all",), default="own")
-    ap.add_argument("--h", type=float, default=1e-3, help="communication step [s] (default 1e-3)")
-    ap.add_argument("--t-end", type=float, default=10.0, help="run length [s] (default 10)")
-    ap.add_argument("--derivatives", action="store_true", help="own master: exchange derivatives")
-    ap.add_argument(
-        "--coupling", choices=("jacobi", "gauss-seidel"), default="jacobi", help="own master"
+    pp, cp = dict(pendulum_params or {}), dict(controller_params or {})
+    p = R.Params(**{f.name: float(pp[f.name]) for f in fields(R.Params) if f.name in pp})
+    K = tuple(float(cp.get(f"K{i + 1}", R.K_DEFAULT[i])) for i in range(4))
+    Y, Fs = R.zoh(
+        h,
+        t_end,
+        p=p,
+        K=K,
+        Nbar=float(cp.get("Nbar", R.NBAR_DEFAULT)),
+        Fmax=float(cp.get("Fmax", 0.0)),
     )
-    ap.add_argument(
-        "--lagged",
-        action="store_true",
-        help="own master: sample all outputs before setting inputs (libcosim's way)",
-    )
-    ap.add_argument("--fmax", type=float, default=None, help="controller force limit Fmax [N]")
-    ap.add_argument("--phi-max", type=float, default=None, help="pendulum bound phiMax [rad]")
-    ap.add_argument(
-        "--out", type=Path, default=paths.results_dir(), help="output folder (default: results/)"
-    )
-
-
-def command(a) -> int:
-    problem = paths.missing(paths.pendulum_fmu(), paths.controller_fmu(), paths.ssp_file())
-    if problem:
-        print(f"closed-loop: {problem}", file=sys.stderr)
-        return 2
-    a.out.mkdir(parents=True, exist_ok=True)
-    masters = MASTERS if a.master == "all" else (a.master,)
-    results, rc = {}, 0
-    for m in masters:
-        kw = dict(h=a.h, t_end=a.t_end, fmax=a.fmax, phi_max=a.phi_max)
-        if m == "own":
-            kw.update(derivatives=a.derivatives, coupling=a.coupling, lagged=a.lagged)
-        res = RUNNERS[m](**kw)
-        label = m + (" (derivatives)" if m == "own" and a.derivatives else "")
-        print(f"== {label}: status {res.status}" + (f": {res.message}" if res.message else ""))
-        if res.status != "ok":
-            rc = 1
-            if res.failed_at is not None:
-                print(
-                    f"   failed at t = {res.failed_at:.6g} s; lastSuccessfulTime = "
-                    f"{res.last_successful_time}, terminated = {res.terminated}"
-                )
-        if res.t.size:
-            csv = a.out / f"closed_loop_{m}.csv"
-            res.write_csv(csv)
-            results[label] = res
-            if res.t[-1] >= 4.0:
-                s = settling(res)
-                print(
-                    f"   settling time (2 %) {s['settling_time']:.3f} s after the step, overshoot "
-                    f"{s['overshoot_pct']:.2f} %, x({res.t[-1]:g}) = {s['x_final']:.6f} m, "
-                    f"max |phi| after 4 s = {s['max_abs_phi_after_4s']:.2e} rad"
-                )
-            print(f"   wrote {csv}")
-    if results:
-        png = a.out / "closed_loop.png"
-        plot(results, png)
-        print(f"wrote {png}")
-    return rc
+    t = np.arange(Y.shape[0]) * h
+    F = np.append(Fs, np.nan)  # F[k]: the force on [t_k, t_k+1] (none after the last point)
+    x, v, theta, omega = Y.T
+    return Result(t=t, x=x, v=v, theta=theta, omega=omega, phi=phi_of(theta), F=F)

@@ -1,40 +1,10 @@
-"""Animate a cart-pendulum result CSV: the cart as a box on a track, the pendulum as a rod.
-
-Reads any result table with a header row and the columns `time`, `x` and `theta` (angle from
-the downward vertical, as `pendulum-fmu open-loop` writes results/open_loop.csv) or `phi`
-(the deviation from upright, as `pendulum-fmu closed-loop` and the run traces of
-`pendulum-fmu sweep --traces` write: theta = phi + pi).  An `F` column, when present, is
-shown.
-
-Geometry (data coordinates, metres, equal axes, y up, the track at y = 0):
-  cart centre = pivot = (x, 0); the cart box is drawn around it (CART_W x CART_H: the model
-  gives the cart no size, the box is only a marker);
-  the rod goes from the pivot to the pendulum's centre of mass, drawn as the bob, at distance
-  l, as the model defines l ("length from the pin to the pendulum's centre of mass"):
-  bob = (x + l sin theta, -l cos theta).  l is not in the result files: give it with --l
-  (default: the start value of l in the pendulum FMU's modelDescription.xml).
-  frame_geometry(row, l) computes these points and the drawing uses nothing else;
-  Scene.artist_data() reads them back from the drawn artists.
-
-Writes an animated GIF (matplotlib's PillowWriter; played in real time at --fps, frames
-decimated to that rate), an MP4 beside it where ffmpeg is present (skipped with a message
-otherwise), and a still "strip" PNG of --strip-frames frames side by side.  A file without
-the needed columns fails with exit code 2 and names the missing ones.
-
-usage:
-  pendulum-fmu animate results/open_loop.csv --out results/open_loop.gif
-  pendulum-fmu animate results/closed_loop_own.csv --out results/closed_loop.gif --l 0.3
-  options: --l L  --fps 25  --speed 1.0  --dpi 80  --view auto|follow|fixed  --width 2.4
-           --strip PATH (default OUT with _strip.png)  --strip-frames 8  --mp4 PATH | --no-mp4
-           --no-gif  --max-frames 600
-"""
+"""The drawing of an animation: the scene, the frames, the GIF, MP4 and strip writers (no
+command line); see pendulum_fmu.animate."""
 
 from __future__ import annotations
 
-import argparse
 import math
 import shutil
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -328,85 +298,3 @@ def write_strip(tr: Trajectory, path, l: float, n=8, dpi=100, width=1.2):
     fig.savefig(path, dpi=dpi)
     plt.close(fig)
     return out
-
-
-def configure(ap):
-    ap.description = __doc__
-    ap.formatter_class = argparse.RawDescriptionHelpFormatter
-    ap.add_argument("csv", type=Path, help="result CSV (time, x, theta or phi [, F])")
-    ap.add_argument("--out", type=Path, default=None, help="GIF to write (default: CSV with .gif)")
-    ap.add_argument(
-        "--l",
-        type=float,
-        default=None,
-        help="pivot to centre of mass (m), as the model's l (default: the FMU's)",
-    )
-    ap.add_argument(
-        "--fmu",
-        type=Path,
-        default=None,
-        help="the pendulum FMU whose l is the default (default: the built one)",
-    )
-    ap.add_argument("--fps", type=float, default=25.0)
-    ap.add_argument("--speed", type=float, default=1.0, help="playback speed (1 = real time)")
-    ap.add_argument("--dpi", type=int, default=80)
-    ap.add_argument(
-        "--view",
-        choices=("auto", "follow", "fixed"),
-        default="auto",
-        help="fixed axes over the whole run, or a window following the cart "
-        "(auto: follow when the cart travels further than --width)",
-    )
-    ap.add_argument("--width", type=float, default=2.4, help="width of the following window (m)")
-    ap.add_argument("--max-frames", type=int, default=600)
-    ap.add_argument("--strip", type=Path, default=None, help="strip PNG (default OUT_strip.png)")
-    ap.add_argument("--strip-frames", type=int, default=8)
-    ap.add_argument("--mp4", type=Path, default=None, help="MP4 to write (default OUT with .mp4)")
-    ap.add_argument("--no-mp4", action="store_true")
-    ap.add_argument("--no-gif", action="store_true")
-
-
-def command(a) -> int:
-
-    if not a.csv.is_file():
-        print(f"animate: no such file: {a.csv}", file=sys.stderr)
-        return 2
-    try:
-        tr = load(a.csv)
-    except ColumnsError as e:
-        print(f"animate: {e}", file=sys.stderr)
-        return 2
-    if a.l is None:
-        problem = paths.missing(a.fmu or paths.pendulum_fmu())
-        if problem:
-            print(f"animate: give --l, or {problem}", file=sys.stderr)
-            return 2
-        a.l = default_l(a.fmu)
-    if not (a.l > 0 and math.isfinite(a.l)):
-        print(f"animate: --l must be > 0 (got {a.l})", file=sys.stderr)
-        return 2
-    out = a.out or a.csv.with_suffix(".gif")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    kw = dict(
-        l=a.l,
-        fps=a.fps,
-        speed=a.speed,
-        dpi=a.dpi,
-        view=a.view,
-        width=a.width,
-        max_frames=a.max_frames,
-    )
-    if not a.no_gif:
-        n = write_gif(tr, out, **kw)
-        print(f"wrote {out} ({n} frames at {a.fps:g} fps, {out.stat().st_size / 1e6:.2f} MB)")
-    if not a.no_mp4:
-        mp4 = a.mp4 or out.with_suffix(".mp4")
-        n = write_mp4(tr, mp4, **kw)
-        if n is None:
-            print("skipping MP4: ffmpeg not found (install ffmpeg for an MP4)")
-        else:
-            print(f"wrote {mp4} ({n} frames)")
-    strip = a.strip or out.with_name(out.stem + "_strip.png")
-    write_strip(tr, strip, l=a.l, n=a.strip_frames)
-    print(f"wrote {strip}")
-    return 0
