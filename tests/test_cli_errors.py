@@ -110,7 +110,7 @@ CASES = [
     ("roa-n", "sweep roa --out {out} --n 1", "--n"),
     ("roa-fmax", "sweep roa --out {out} --fmax -1", "--fmax"),
     ("roa-phi0", "sweep roa --out {out} --phi0 a:b", "--phi0"),
-    ("rob-m", "sweep robustness --out {out} --m -1:0.5", "--m"),
+    ("rob-m", "sweep robustness --out {out} --m=-1:0.5", "--m"),
     ("rob-l", "sweep robustness --out {out} --l 0.5:0.1", "--l"),
     # ---- bench
     ("be-fmpy-repeat", "bench fmpy --repeat 0", "--repeat"),
@@ -164,7 +164,7 @@ def test_refused_with_one_line(refused, cid, line, argument):
     assert p.returncode == 2, where
     assert "Traceback" not in p.stderr + p.stdout, where
     assert len(lines) == 1, where
-    assert lines[0].startswith("pendulum-fmu "), where
+    assert lines[0].startswith("pendulum-fmu"), where
     assert argument in lines[0], where
     assert not out.exists(), f"{where}\nwrote: {list(out.rglob('*'))}"
 
@@ -193,7 +193,7 @@ def test_the_line_names_the_value_and_what_is_allowed(refused):
     assert "n an integer >= 2, or 1 meaning a" in line, line
 
 
-def test_an_unreachable_scheduler_is_one_line_within_10_s(tmp_path, fmu_file):
+def test_an_unreachable_scheduler_is_one_line_in_seconds(tmp_path, fmu_file):
     out = tmp_path / "out"
     p, seconds = _run(
         ["sweep", "run", "--out", str(out), "--scheduler", "tcp://127.0.0.1:1"]
@@ -205,7 +205,7 @@ def test_an_unreachable_scheduler_is_one_line_within_10_s(tmp_path, fmu_file):
     assert len(lines) == 1 and "--scheduler" in lines[0] and "tcp://127.0.0.1:1" in lines[0]
     assert "Traceback" not in p.stderr
     assert not out.exists()
-    assert seconds < 10 + 8  # the 10 s connect timeout, plus the start of Python and Dask
+    assert seconds < 15  # 5 s connect timeout + the start of Python and Dask (~10 s idle)
 
 
 def test_a_sweep_whose_runs_all_fail_exits_1(tmp_path, fmu_file):

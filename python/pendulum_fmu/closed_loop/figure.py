@@ -33,12 +33,13 @@ def plot(results: dict, path, reference=None, title_extra=""):
     styles = ["-", "--", "-.", ":"]
     for i, (name, res) in enumerate(results.items()):
         ls = styles[i % len(styles)]
-        a_x.plot(res.t, res.x, ls, lw=1.2, label=name)
-        a_F.plot(res.t, res.F, ls, lw=1.0, label=name)
+        lw = 2.6 - 0.5 * i  # the first drawn widest: a master hidden under another shows
+        a_x.plot(res.t, res.x, ls, lw=lw, label=name)
+        a_F.plot(res.t, res.F, ls, lw=lw, label=name)
         if reference is not None:
             for ax, var in ((axes[1], "x"), (axes[2], "phi")):
                 t, d = _difference(res, reference, var)
-                ax.semilogy(t, d, ls, lw=1.0, label=name)
+                ax.semilogy(t, d, ls, lw=lw, label=name)
     a_x.axhline(R_STEP, color="grey", lw=0.5, ls="--")
     a_x.set_ylabel("cart position x [m]")
     a_x.legend(fontsize=8, ncol=2)
@@ -50,9 +51,11 @@ def plot(results: dict, path, reference=None, title_extra=""):
             ax.grid(True, which="major", alpha=0.4)
         axes[1].set_title(
             "difference from the monolithic reference (the same plant and control law, "
-            "zero-order hold, one scipy integration)",
+            "zero-order hold, one scipy integration);\nlibcosim and ssp: F one step late, "
+            "container: r one step late (see pendulum-fmu bench coupling)",
             fontsize=9,
         )
+        axes[1].legend(fontsize=8, ncol=4, loc="upper right")
     a_F.set_ylabel("force F [N]\n(on [t, t + h])")
     a_F.set_xlabel("time [s]")
     a_x.set_title(

@@ -141,25 +141,31 @@ NOISE_NOTE = (
 
 @contextlib.contextmanager
 def known_noise_hidden(info: dict):
-    """Run a block with file descriptor 2 (where libcosim's C++ logs) captured; afterwards
-    every captured line goes to stderr but KNOWN_NOISE, whose count goes to info["noise"]."""
-    sys.stderr.flush()
-    saved = os.dup(2)
-    with tempfile.TemporaryFile() as tmp:
-        os.dup2(tmp.fileno(), 2)
-        try:
-            yield
-        finally:
-            os.dup2(saved, 2)
-            os.close(saved)
+    """Run a block with file descriptors 1 and 2 (where libcosim's C++ logs: its console
+    sink writes to stdout) captured; afterwards every captured line goes back to its stream
+    but KNOWN_NOISE, whose count goes to info["noise"]."""
+    streams = ((1, sys.stdout), (2, sys.stderr))
+    for _, stream in streams:
+        stream.flush()
+    saved = [(fd, stream, os.dup(fd), tempfile.TemporaryFile()) for fd, stream in streams]
+    for fd, _, _, tmp in saved:
+        os.dup2(tmp.fileno(), fd)
+    try:
+        yield
+    finally:
+        n = 0
+        for fd, stream, copy, tmp in saved:
+            os.dup2(copy, fd)
+            os.close(copy)
             tmp.seek(0)
-            n = 0
             for line in tmp.read().decode("utf-8", "replace").splitlines(keepends=True):
                 if KNOWN_NOISE in line:
                     n += 1
                 else:
-                    sys.stderr.write(line)
-            info["noise"] = info.get("noise", 0) + n
+                    stream.write(line)
+            stream.flush()
+            tmp.close()
+        info["noise"] = info.get("noise", 0) + n
 
 
 def run_libcosim(

@@ -101,14 +101,8 @@ from pendulum_fmu.sweep.cases import (
 )
 from pendulum_fmu.sweep.cli import command, configure
 from pendulum_fmu.sweep.cluster import local_cluster, prepare_client, run_plain, run_sweep
-from pendulum_fmu.sweep.results import (
-    RowWriter,
-    grid_values,
-    heatmap,
-    read_csv,
-    write_csv,
-    write_traces,
-)
+from pendulum_fmu.sweep.figure import grid_values, heatmap
+from pendulum_fmu.sweep.results import RowWriter, read_csv, write_csv, write_traces
 from pendulum_fmu.sweep.runs import (
     STATUSES,
     Abandoned,

@@ -53,6 +53,7 @@ def configure(ap):
     sub = ap.add_subparsers(dest="study", required=True)
     for name, st in STUDIES.items():
         p = sub.add_parser(name, parents=[common], help=st.help, description=st.help + ".")
+        p.set_defaults(prog=p.prog)
         p.add_argument(
             "--n", type=argtypes.count(2), default=12, help="grid points per axis (default 12)"
         )
@@ -79,6 +80,7 @@ def configure(ap):
         help="any grid or random sample",
         description="Any grid (--grid) or seeded random sample (--sample).",
     )
+    gen.set_defaults(prog=gen.prog)
     gen.add_argument(
         "--mode", choices=("closed", "open"), default=None, help="closed (default) or open"
     )

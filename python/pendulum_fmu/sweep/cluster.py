@@ -26,7 +26,7 @@ class Unreachable(Exception):
     """No scheduler answers at the address given."""
 
 
-CONNECT_TIMEOUT = 10.0  # s
+CONNECT_TIMEOUT = 5.0  # s: with the start of Python and Dask, the answer comes within 10 s
 
 
 def connect(address: str, timeout: float = CONNECT_TIMEOUT):

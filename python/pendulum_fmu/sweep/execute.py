@@ -11,7 +11,8 @@ from pendulum_fmu.argtypes import UsageError
 from pendulum_fmu.progress import Progress
 from pendulum_fmu.sweep.cases import resolve
 from pendulum_fmu.sweep.cluster import Unreachable, connect, run_plain, run_sweep
-from pendulum_fmu.sweep.results import RowWriter, heatmap, read_csv, write_traces
+from pendulum_fmu.sweep.figure import heatmap
+from pendulum_fmu.sweep.results import RowWriter, read_csv, write_traces
 from pendulum_fmu.sweep.runs import STATUSES
 from pendulum_fmu.sweep.study import Study
 

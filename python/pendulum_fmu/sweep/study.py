@@ -69,7 +69,7 @@ class Output:
 
 @dataclass(frozen=True)
 class Figure:
-    """The heat map of a 2-D grid: its two axes, panels (see results.heatmap), title."""
+    """The heat map of a 2-D grid: its two axes, panels (see figure.heatmap), title."""
 
     axes: tuple[str, str]
     panels: list
@@ -130,7 +130,10 @@ def parse_range(text: str, known: Inputs, argument: str = "--range") -> tuple[st
     d = known.declared.get(name)
     if name == "mode" or (d is not None and d.type != "Real"):
         raise UsageError(argument, text, "a Real input (draws are uniform in [a, b])")
-    lo, hi = (_value(name, p.strip(), known, argument) for p in parts)
+    try:
+        lo, hi = (_value(name, p.strip(), known, argument) for p in parts)
+    except UsageError as e:
+        raise UsageError(argument, text, e.allowed) from None
     if not lo < hi:
         raise UsageError(argument, text, allowed)
     return name, (float(lo), float(hi))
@@ -256,9 +259,9 @@ def _study_figure(study: str, s: dict) -> Figure:
             ("settling_time", "2 % settling time of x [s]", "viridis_r", None, None),
             (
                 "effort",
-                "control effort: integral of F^2 dt [N^2 s]\n(runs that stayed up)",
+                "control effort: integral of F^2 dt [N^2 s]\n(runs that stayed up; log scale)",
                 "magma",
-                None,
+                "log",
                 None,
                 ("ok",),
             ),
