@@ -133,6 +133,10 @@ class Scene:
         ax.set_yticks([])
         ax.set_xlabel("x [m]", fontsize=7 if small else 9)
         ax.tick_params(labelsize=6 if small else 8)
+        if small:  # a strip's frames sit side by side: few ticks, so neighbours' do not meet
+            from matplotlib.ticker import MaxNLocator
+
+            ax.xaxis.set_major_locator(MaxNLocator(nbins=3))
         self.box = Rectangle(
             (0, 0), CART_W, CART_H, facecolor=CART_COLOR, edgecolor="k", lw=0.8, zorder=2
         )
@@ -168,8 +172,9 @@ class Scene:
         if self.view == "follow":
             self.ax.set_xlim(px - self.width / 2, px + self.width / 2)
         text = f"t = {row['time']:6.3f} s" if "time" in row else ""
-        if "F" in row:
-            text += ("\n" if not self.small else ", ") + f"F = {row['F']:.4g} N"
+        if "F" in row:  # (a strip's frame: on a line of its own, a fixed width)
+            F = f"{(round(row['F'], 2) or 0.0):+7.2f}" if self.small else f"{row['F']:.4g}"
+            text += "\n" + f"F = {F} N"
         self.label.set_text(text)
         return g
 
@@ -275,7 +280,7 @@ def write_strip(tr: Trajectory, path, l: float, n=8, dpi=100, width=1.2):
     import matplotlib.pyplot as plt
 
     idx = strip_indices(tr, n)
-    fig, axes = plt.subplots(1, n, figsize=(1.7 * n, 1.9), dpi=dpi, squeeze=False)
+    fig, axes = plt.subplots(1, n, figsize=(1.7 * n, 2.3), dpi=dpi, squeeze=False)
     scenes = []
     for ax, i in zip(axes[0], idx):
         sc = Scene(ax, l, (float(tr.x.min()), float(tr.x.max())), "follow", width, small=True)
@@ -285,7 +290,7 @@ def write_strip(tr: Trajectory, path, l: float, n=8, dpi=100, width=1.2):
     fig.suptitle(
         f"{Path(tr.source).name}: l = {l:g} m, rod from the pivot to the centre of mass", fontsize=8
     )
-    fig.tight_layout()
+    fig.tight_layout(w_pad=1.2)
     fig.canvas.draw()
     H = fig.canvas.get_width_height()[1]
     out = []
