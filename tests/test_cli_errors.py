@@ -170,7 +170,8 @@ def test_refused_with_one_line(refused, cid, line, argument):
 
 
 def test_there_are_enough_cases_for_every_subcommand():
-    words = {c[1].split()[0] + (" " + c[1].split()[1] if c[1].startswith(("sweep", "bench")) else "") for c in CASES}
+    two = ("sweep", "bench")  # commands of two words
+    words = {" ".join(c[1].split()[: 2 if c[1].startswith(two) else 1]) for c in CASES}
     assert len(CASES) >= 40
     for command in ("open-loop", "closed-loop", "animate", "linearize"):
         assert command in words
@@ -237,9 +238,7 @@ def test_sweep_grid_times_sample_is_their_product(fmu_file):
         "run", "--grid", "m=0.1:0.3:3", "--sample", "4", "--range", "phi0=-0.5:0.5", "--seed", "7"
     )
     assert len(st.cases) == 12
-    assert [c["m"] for c in st.cases] == [0.1] * 4 + [0.2] * 4 + [0.30000000000000004] * 4 or [
-        round(c["m"], 12) for c in st.cases
-    ] == [0.1] * 4 + [0.2] * 4 + [0.3] * 4
+    assert [round(c["m"], 12) for c in st.cases] == [0.1] * 4 + [0.2] * 4 + [0.3] * 4
     draws = [c["phi0"] for c in st.cases[:4]]
     assert [c["phi0"] for c in st.cases[4:8]] == draws  # the same draws at every grid point
     assert len(set(draws)) == 4 and all(-0.5 <= d <= 0.5 for d in draws)
@@ -251,8 +250,8 @@ def test_sweep_n_1_means_a_and_set_is_typed(fmu_file):
     assert [c["m"] for c in st.cases] == [0.1]
     assert st.cases[0]["solver"] == 1 and isinstance(st.cases[0]["solver"], int)
     assert st.cases[0]["mode"] == "open"
-    st = _describe("run", "--grid", "solver=0:1:2", "--grid", "phi0=0,0.1")
-    assert [c["solver"] for c in st.cases] == [0, 0, 1, 1]
+    st = _describe("run", "--grid", "solver=1:2:2", "--grid", "phi0=0,0.1")
+    assert [c["solver"] for c in st.cases] == [1, 1, 2, 2]
     assert st.figure is not None and st.figure.axes == ("solver", "phi0")
 
 

@@ -11,6 +11,7 @@ and message, the CSV of the part that ran, exit 1.
 
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
@@ -22,6 +23,10 @@ MASTER_CHOICES = ("own", "libcosim", "container", "ssp", "all")
 
 
 def configure(ap):
+    import pendulum_fmu.closed_loop as package
+
+    ap.description = package.__doc__ + "\n" + __doc__
+    ap.formatter_class = argparse.RawDescriptionHelpFormatter
     ap.add_argument("--master", choices=MASTER_CHOICES, default="own")
     ap.add_argument(
         "--h", type=argtypes.positive, default=1e-3, help="communication step [s] (default 1e-3)"

@@ -46,7 +46,9 @@ def _impulse(text):
 
 
 def configure(ap):
-    ap.description = __doc__
+    import pendulum_fmu.linearize as package
+
+    ap.description = package.__doc__
     ap.formatter_class = argparse.RawDescriptionHelpFormatter
     ap.add_argument("--fmu", type=argtypes.fmu_file, default=paths.pendulum_fmu())
     ap.add_argument("--out", type=Path, default=paths.results_dir() / "linear")
