@@ -14,7 +14,7 @@ import pytest
 
 from pendulum_fmu import paths
 from pendulum_fmu.fmu import LOGBOOK, Instance, Model
-from pendulum_fmu.testing import command
+from support import command
 
 LOGBOOK.install()
 

@@ -3,7 +3,7 @@ against the x86_64 binary, bit for bit.
 
 The FMU under test is $INVERTED_PENDULUM_FMU or target/fmu/InvertedPendulum.fmu when it
 carries binaries/aarch64-linux and binaries/linux64; otherwise both FMUs are built once per
-session (pendulum_fmu.testing.platforms; scripts/aarch64-toolchain.sh installs what that
+session (support.platforms; scripts/aarch64-toolchain.sh installs what that
 needs: the Rust target, Debian's gcc-aarch64-linux-gnu with libc6-dev-arm64-cross, and
 qemu-user).
 
@@ -44,8 +44,8 @@ from elftools.elf.dynamic import DynamicSection
 from elftools.elf.elffile import ELFFile
 
 from pendulum_fmu.fmu import Model
-from pendulum_fmu.testing import importers, platforms, tools
-from pendulum_fmu.testing.platforms import AARCH64, FMI2_FUNCTIONS, RUN_TUTORIAL_C
+from support import importers, platforms, tools
+from support.platforms import AARCH64, FMI2_FUNCTIONS, RUN_TUTORIAL_C
 
 SYSROOT = Path("/usr/aarch64-linux-gnu")
 # What the library may link against: glibc and the compiler's runtime, present on every

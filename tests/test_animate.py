@@ -15,7 +15,7 @@ import pytest
 
 from pendulum_fmu import animate as A
 from pendulum_fmu.angles import phi_of
-from pendulum_fmu.testing import command
+from support import command
 
 
 def _write(path, cols, data):

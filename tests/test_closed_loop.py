@@ -41,7 +41,7 @@ from pendulum_fmu import reference as R
 from pendulum_fmu.angles import phi_of
 from pendulum_fmu.experiments import R_STEP, grid
 from pendulum_fmu.fmu import DISCARD, Instance, Model
-from pendulum_fmu.testing import result, run_isolated
+from support import result, run_isolated
 
 H_COMM = 1e-3
 T_END = 10.0
@@ -278,7 +278,7 @@ FAIL_MASTERS = ("own", "libcosim", "container", "ssp")
 
 @pytest.fixture(scope="module")
 def failures():
-    """pendulum_fmu.testing.closed_loop_failure under each master, each in its own process."""
+    """support.closed_loop_failure under each master, each in its own process."""
     _need_fmus()
     return run_isolated("closed_loop_failure", {m: [m] for m in FAIL_MASTERS})
 

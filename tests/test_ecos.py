@@ -44,7 +44,7 @@ from pendulum_fmu import reference as R
 from pendulum_fmu.angles import phi_of
 from pendulum_fmu.experiments import R_STEP, R_STEP_TIME, THETA0, tutorial_F
 from pendulum_fmu.master import Result
-from pendulum_fmu.testing import importers, tools
+from support import importers, tools
 
 FLAG = "FMU_REQUIRE_ECOS"
 H = 1e-3

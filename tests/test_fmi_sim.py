@@ -11,7 +11,7 @@ How fmi-sim 0.7.0 runs (fmi-sim/src/sim/fmi2/cs.rs, me.rs, io.rs), and so how th
 written: the step is --output-interval (the DefaultExperiment's 1 ms without it; --step is
 accepted and ignored).  Co-Simulation records the outputs at t_k, sets the inputs
 interpolated linearly at t_k, then steps; at a time that appears twice in the input it takes
-the first row.  So the pulse's edge is a 1 µs ramp (pendulum_fmu.testing.importers), not two
+the first row.  So the pulse's edge is a 1 µs ramp (support.importers), not two
 rows at 1 ms.  Model Exchange is explicit Euler with step --output-interval, the inputs set
 at each step's start.
 
@@ -54,7 +54,7 @@ from fmpy.util import read_csv, write_csv
 from pendulum_fmu import paths
 from pendulum_fmu import reference as R
 from pendulum_fmu.experiments import pulse_input
-from pendulum_fmu.testing import importers, tools
+from support import importers, tools
 
 EXACT = 1e-8  # issue 10: the tutorial against the independent reference
 EULER_H = 1e-4

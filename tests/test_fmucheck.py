@@ -11,7 +11,7 @@ include the XML check.
 How the checker runs (src/FMI2/fmi2_cs_sim.c, fmi2_me_sim.c, fmi2_input_reader.c), and so
 how the input is written: the inputs are interpolated linearly at the start of each step;
 at a time that appears twice the Co-Simulation loop takes the first row, so the pulse's edge
-is a 1 µs ramp (pendulum_fmu.testing.importers), as for fmi-sim.  Model Exchange is explicit
+is a 1 µs ramp (support.importers), as for fmi-sim.  Model Exchange is explicit
 Euler with step -h, the inputs set at each step's start.
 
 - test_checker_cs_pendulum: InvertedPendulum.fmu, the tutorial (10 s at 1 ms, the pulse from
@@ -47,7 +47,7 @@ from fmpy.util import read_csv, write_csv
 from pendulum_fmu import paths
 from pendulum_fmu import reference as R
 from pendulum_fmu.experiments import pulse_input
-from pendulum_fmu.testing import importers, tools
+from support import importers, tools
 
 EXACT = 1e-8  # issue 10: the tutorial against the independent reference
 EULER_H = 1e-4

@@ -20,7 +20,7 @@ from scipy.linalg import expm
 from pendulum_fmu import linearize as lin
 from pendulum_fmu import reference as R
 from pendulum_fmu.reference import STATES
-from pendulum_fmu.testing import command
+from support import command
 
 TUTORIAL_TF = "Phi(s)/F(s) = 4.5455 s / (s^3 + 0.1818 s^2 - 31.1818 s - 4.4545)"
 TUTORIAL_POLES = [-5.6041, -0.1428, 0.0, 5.5651]

@@ -2,7 +2,7 @@
 
 The split: the Rust C-API tests (tests/c_api_misuse.rs, tests/c_api_model_exchange.rs) own
 the full matrix of misuse cases of both interfaces, each checked against a twin instance
-that never saw the bad call.  Here one case per kind of misuse (pendulum_fmu.testing.misuse:
+that never saw the bad call.  Here one case per kind of misuse (support.misuse:
 calls out of order, NULL pointers, NaN, unknown value references, variables the state does
 not let be set, a bad parameter, bad steps, the other interface's functions, derivatives,
 FMU-state buffers), each in its own process so that a crash is a failure of that case, checks
@@ -21,7 +21,7 @@ import pytest
 from pendulum_fmu import reference as R
 from pendulum_fmu.experiments import PULSE_AMPLITUDE, grid
 from pendulum_fmu.fmu import CO_SIMULATION, MODEL_EXCHANGE
-from pendulum_fmu.testing import misuse, result, run_isolated, unhex
+from support import misuse, result, run_isolated, unhex
 
 NAMES = list(misuse.CASES)
 CLEAN = {"clean", "me_clean"}

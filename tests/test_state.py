@@ -12,6 +12,7 @@ import pytest
 
 from pendulum_fmu.experiments import grid
 from pendulum_fmu.fmu import ERROR, LOGBOOK, OK, Instance
+from support import case_env
 
 H1 = 1e-3
 K2, K3, K4 = 2000, 3000, 4000  # grid indices of t = 2, 3, 4 s
@@ -119,12 +120,12 @@ def test_fmpy_simulate_from_serialized_state(model, blob_at_2, uninterrupted, tm
 
 
 def _restore(model, blob_path, mode, out):
-    """pendulum_fmu.testing.restore_state in a fresh process."""
+    """support.restore_state in a fresh process."""
     return subprocess.run(
         [
             sys.executable,
             "-m",
-            "pendulum_fmu.testing.restore_state",
+            "support.restore_state",
             "--fmu-dir",
             str(model.unzipdir),
             "--blob",
@@ -137,6 +138,7 @@ def _restore(model, blob_path, mode, out):
         capture_output=True,
         text=True,
         timeout=120,
+        env=case_env(),
     )
 
 

@@ -19,7 +19,7 @@ import pytest
 
 from pendulum_fmu import paths
 from pendulum_fmu import sweep as S
-from pendulum_fmu.testing import command
+from support import command
 
 METRIC_KEYS = sorted(set(S.METRICS["closed"]) | set(S.METRICS["open"]))
 

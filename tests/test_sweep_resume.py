@@ -17,7 +17,7 @@ import math
 import pytest
 
 from pendulum_fmu import sweep as S
-from pendulum_fmu.testing import command
+from support import command
 
 GRID = ("--grid", "phi0=-0.6:0.6:3", "--grid", "omega0=-2:2:2", "--set", "t_end=1")
 VARYING = ("worker", "seconds")  # the columns that differ between two sweeps of one case

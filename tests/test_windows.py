@@ -2,7 +2,7 @@
 
 The FMU under test is $INVERTED_PENDULUM_FMU or target/fmu/InvertedPendulum.fmu when
 it carries binaries/win64 and binaries/linux64; otherwise both FMUs are built once per
-session (pendulum_fmu.testing.platforms; scripts/windows-toolchain.sh installs what that
+session (support.platforms; scripts/windows-toolchain.sh installs what that
 needs).
 
 - test_win64_exports: a small PE/COFF parser lists the DLL's export table: all 44
@@ -38,8 +38,8 @@ from pathlib import Path
 import pytest
 
 from pendulum_fmu.fmu import Model
-from pendulum_fmu.testing import platforms
-from pendulum_fmu.testing.platforms import FMI2_FUNCTIONS, RUN_TUTORIAL_C, WIN64
+from support import platforms
+from support.platforms import FMI2_FUNCTIONS, RUN_TUTORIAL_C, WIN64
 
 HERE = Path(__file__).resolve().parent / "windows"
 MINGW_GCC = WIN64.linker

@@ -1,1 +1,1 @@
-"""Tools and test support around InvertedPendulum.fmu and StateFeedback.fmu."""
+"""Tools around InvertedPendulum.fmu and StateFeedback.fmu."""

@@ -14,6 +14,8 @@ import argparse
 import importlib
 import sys
 
+from pendulum_fmu import extras
+
 #: (command words, module of pendulum_fmu, one-line help)
 COMMANDS = [
     ("open-loop", "open_loop", "the tutorial's open-loop experiment through fmpy"),
@@ -63,8 +65,14 @@ def parser(argv=None) -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    args = parser(argv).parse_args(argv)
-    return args.command(args)
+    try:
+        args = parser(argv).parse_args(argv)
+        return args.command(args)
+    except ModuleNotFoundError as e:  # an extra not installed: one line, exit 2
+        if (line := extras.missing(e)) is None:
+            raise
+        print(f"pendulum-fmu: {line}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -34,7 +34,7 @@ def pulse_input(
 ):
     """base + amplitude on [0, width), base afterwards, up to stop.  The falling edge: two
     rows at t = width (edge = 0), or a ramp from width - edge to width, for the importers
-    that take the first of two rows at one time (pendulum_fmu.testing.importers)."""
+    that take the first of two rows at one time (tests/support/importers.py)."""
     top = base + amplitude
     return input_table(name, [(0.0, top), (width - edge, top), (width, base), (stop, base)])
 

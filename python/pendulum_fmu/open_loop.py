@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pendulum_fmu import experiments, paths
+from pendulum_fmu import experiments, extras, paths
 from pendulum_fmu.experiments import INTERVAL, PULSE_WIDTH, applied_force, pulse_input
 
 
@@ -108,8 +108,10 @@ def command(a) -> int:
     a.out.mkdir(parents=True, exist_ok=True)
     csv, png = a.out / "open_loop.csv", a.out / "open_loop.png"
     write_csv(csv, res)
-    plot(png, res)
+    plotted = extras.available("matplotlib")  # the core runs without the extra [plot]
+    if plotted:
+        plot(png, res)
     print(summary(res))
     print(f"wrote {csv}")
-    print(f"wrote {png}")
+    print(f"wrote {png}" if plotted else f"not written: {png} ({extras.hint('matplotlib')})")
     return 0

@@ -6,7 +6,7 @@ matrix of misuse cases; these cases check that the packaged binary, loaded the w
 importer loads it, behaves as those tests say: the expected status, a log message for every
 refused call, and an instance that goes on exactly as if the call had not been made.
 
-usage: python -m pendulum_fmu.testing.misuse --fmu-dir DIR CASE    (CASE "list": the names)
+usage: python -m support.misuse --fmu-dir DIR CASE    (CASE "list": the names)
 
 Co-Simulation cases run the tutorial's experiment to STOP_CS = 1 s with 1 ms steps
 (setupExperiment stopTime 1 s, F = 1000 N on the first step).  Model Exchange cases
@@ -47,7 +47,7 @@ from pendulum_fmu.fmu import (
     Model,
     status_name,
 )
-from pendulum_fmu.testing import emit, hexs, ints, reals, unhex, vrs
+from support import emit, hexs, ints, reals, unhex, vrs
 
 ERR, OK_ = (ERROR,), (OK,)
 NULL_COMPONENT = "null-component"  # marker: the call had no instance, no log message possible

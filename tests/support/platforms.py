@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from pendulum_fmu import paths
-from pendulum_fmu.testing import tools
+from support import tools
 
 LINUX_TARGET = "x86_64-unknown-linux-gnu"
 RUN_TUTORIAL_C = paths.REPO / "tests" / "c" / "run_tutorial.c"

@@ -1,6 +1,6 @@
 """A failure inside a step of the closed loop, under one master, in its own process.
 
-usage: python -m pendulum_fmu.testing.closed_loop_failure MASTER
+usage: python -m support.closed_loop_failure MASTER
        (MASTER: own | libcosim | container | ssp)
 
 The controller's force is limited to Fmax = 1 N, too little to catch the pendulum, and
@@ -15,7 +15,7 @@ from __future__ import annotations
 import sys
 
 from pendulum_fmu import closed_loop as CL
-from pendulum_fmu.testing import emit
+from support import emit
 
 FMAX, PHI_MAX, T_END = 1.0, 0.5, 3.0
 

@@ -1,7 +1,10 @@
 """Support of the acceptance tests (tests/): raw calls through fmpy on ctypes arrays, and
 cases that run each in a process of their own (a crash is then a failure of that case only).
 
-A case module is run as `python -m pendulum_fmu.testing.<module> ARGS` and prints one line
+A test-only package: not installed with pendulum_fmu. pytest finds it through
+`pythonpath = tests` in pytest.ini; a case's process finds it through case_env().
+
+A case module is run as `python -m support.<module> ARGS` and prints one line
 "RESULT {json}"; run_isolated() runs such processes concurrently and result() reads them.
 """
 
@@ -13,8 +16,20 @@ import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
 from ctypes import c_double, c_int, c_uint
+from pathlib import Path
 
 RESULT = "RESULT "
+
+#: tests/, the folder that holds this package
+TESTS_DIR = Path(__file__).resolve().parent.parent
+
+
+def case_env() -> dict:
+    """The environment of a case's process: this one's, with tests/ on PYTHONPATH so that
+    `python -m support.<module>` finds the package from any working folder."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(TESTS_DIR), env.get("PYTHONPATH")]))
+    return env
 
 
 def reals(*v):
@@ -50,13 +65,15 @@ def command(*args, timeout: float = 300) -> subprocess.CompletedProcess:
 
 
 def run_isolated(module: str, argsets: dict, timeout: float = 120, cwd=None) -> dict:
-    """{key: process result} of `python -m pendulum_fmu.testing.<module> *args` for each
+    """{key: process result} of `python -m support.<module> *args` for each
     (key, args) of argsets, run concurrently."""
 
     def one(args):
-        cmd = [sys.executable, "-m", f"pendulum_fmu.testing.{module}", *map(str, args)]
+        cmd = [sys.executable, "-m", f"support.{module}", *map(str, args)]
         try:
-            r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=cwd)
+            r = subprocess.run(
+                cmd, capture_output=True, text=True, timeout=timeout, cwd=cwd, env=case_env()
+            )
         except subprocess.TimeoutExpired as e:
             return {
                 "returncode": "timeout",

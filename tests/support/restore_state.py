@@ -1,6 +1,6 @@
 """Restore a serialized FMU state in a fresh process and continue the run.
 
-usage: python -m pendulum_fmu.testing.restore_state --fmu-dir DIR --blob FILE --mode MODE
+usage: python -m support.restore_state --fmu-dir DIR --blob FILE --mode MODE
            --out FILE.npy [--h 1e-3 --t0 2.0 --t1 4.0]
 
 MODE:
