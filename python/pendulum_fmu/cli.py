@@ -6,6 +6,7 @@ pendulum-fmu linearize      trim and linearise through the FMU (results/linear/)
 pendulum-fmu closed-loop    the pendulum and the LQR controller under four masters
 pendulum-fmu sweep STUDY    parameter sweeps on Dask (roa, robustness, run)
 pendulum-fmu bench NAME     benchmarks that print figures (accuracy, fmpy, stiff, coupling, sweep)
+pendulum-fmu report         the benchmarks' figures into docs/figures.md
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ COMMANDS = [
     ("bench stiff", "bench.stiff", "DormandPrince45 against Rosenbrock23 on stiff friction"),
     ("bench coupling", "bench.coupling", "the closed loop's coupling error under each master"),
     ("bench sweep", "bench.sweep", "runs per second of a sweep, plain and on Dask"),
+    ("report", "report", "run the benchmarks and write docs/figures.md"),
 ]
 
 
