@@ -141,6 +141,33 @@ def backticked(page: Path) -> list[str]:
     return re.findall(r"`([^`\n]+)`", prose(page))
 
 
+#: where the Python packages named in the pages live
+PACKAGES = {"pendulum_fmu": REPO / "python" / "pendulum_fmu", "support": REPO / "tests" / "support"}
+
+
+def source(module: Path) -> str:
+    """The text of a module file, or of a package's __init__.py."""
+    init = module / "__init__.py"
+    return init.read_text() if module.is_dir() else module.read_text()
+
+
+def module_problem(dotted: str) -> str | None:
+    """A module of the package (pendulum_fmu.sweep.runs), or a name defined in one
+    (pendulum_fmu.fmu.LOGBOOK), or why not."""
+    first, *rest = dotted.split(".")
+    here = PACKAGES[first]
+    for i, part in enumerate(rest):
+        if (here / part).is_dir():
+            here = here / part
+        elif (here / f"{part}.py").is_file():
+            here = here / f"{part}.py"
+        elif re.search(rf"\b{part}\b", source(here)):
+            return None if i == len(rest) - 1 else f"{part} is not a module"
+        else:
+            return f"no module or name {part} in {here.relative_to(REPO)}"
+    return None
+
+
 def path_problem(token: str) -> str | None:
     """Why a token that names something in the repository names nothing, or None."""
     t = token.strip()
@@ -154,6 +181,8 @@ def path_problem(token: str) -> str | None:
         if not any(re.search(rf"^\s*{kw} {name}\b", f.read_text(), re.M) for f in files):
             return f"no {kw} {name} in {files[0].relative_to(REPO)}"
         return None
+    if re.fullmatch(r"(pendulum_fmu|support)(\.\w+)+", t):
+        return module_problem(t)
     if re.fullmatch(r"test_\w+", t):
         return None if t in PY_TESTS else f"no test function {t}"
     if re.fullmatch(r"c_api_\w+", t):

@@ -109,11 +109,16 @@ def run(section: Section) -> str:
     return r.stdout
 
 
+#: a log line of the FMU ([DISCARD] ...) or of libcosim ([2026-12-24 ...]): not a figure
+LOG_LINE = re.compile(r"^\[(\d{4}-\d\d-\d\d |[A-Z]+\])")
+
+
 def as_markdown(output: str) -> str:
     """Markdown tables (lines starting with |) as they are; every other run of lines fenced
-    as text."""
+    as text; the log lines of the FMU and the libraries left out."""
     blocks, lines, table = [], [], None
-    for line in output.rstrip().splitlines() + [None]:
+    kept = [line for line in output.rstrip().splitlines() if not LOG_LINE.match(line)]
+    for line in kept + [None]:
         is_table = line is not None and line.startswith("|")
         if line is None or (table is not None and is_table != table):
             text = "\n".join(lines).strip("\n")
