@@ -6,6 +6,7 @@ pendulum-fmu linearize      trim and linearise through the FMU (results/linear/)
 pendulum-fmu closed-loop    the pendulum and the LQR controller under four masters
 pendulum-fmu sweep STUDY    parameter sweeps on Dask (roa, robustness, run)
 pendulum-fmu bench NAME     benchmarks that print figures (accuracy, fmpy, stiff, coupling, sweep)
+pendulum-fmu report         the benchmarks' figures into docs/figures.md
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import argparse
 import importlib
 import sys
 
+from pendulum_fmu import extras
 from pendulum_fmu.argtypes import UsageError
 
 #: (command words, module of pendulum_fmu, one-line help)
@@ -28,6 +30,7 @@ COMMANDS = [
     ("bench stiff", "bench.stiff", "DormandPrince45 against Rosenbrock23 on stiff friction"),
     ("bench coupling", "bench.coupling", "the closed loop's coupling error under each master"),
     ("bench sweep", "bench.sweep", "runs per second of a sweep, plain and on Dask"),
+    ("report", "report", "run the benchmarks and write docs/figures.md"),
 ]
 
 
@@ -75,12 +78,19 @@ def parser(argv=None) -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     """Parse, run; a UsageError (pendulum_fmu.argtypes) anywhere in the command becomes its
-    one line on stderr and exit code 2."""
-    args = parser(argv).parse_args(argv)
+    one line on stderr and exit code 2, and so does an optional dependency not installed
+    (pendulum_fmu.extras: which extra brings it)."""
     try:
-        return args.command(args)
-    except UsageError as e:
-        print(f"{args.prog}: {e}", file=sys.stderr)
+        args = parser(argv).parse_args(argv)
+        try:
+            return args.command(args)
+        except UsageError as e:
+            print(f"{args.prog}: {e}", file=sys.stderr)
+            return 2
+    except ModuleNotFoundError as e:  # an extra not installed: one line, exit 2
+        if (line := extras.missing(e)) is None:
+            raise
+        print(f"pendulum-fmu: {line}", file=sys.stderr)
         return 2
 
 

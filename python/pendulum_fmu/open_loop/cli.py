@@ -27,7 +27,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from pendulum_fmu import argtypes, paths
+from pendulum_fmu import argtypes, extras, paths
 from pendulum_fmu.admission import check_accepted
 from pendulum_fmu.fmu import Model
 
@@ -66,7 +66,6 @@ def command(a) -> int:
     from fmpy.fmi1 import FMICallException
 
     from pendulum_fmu.open_loop.compute import simulate, summary, write_csv
-    from pendulum_fmu.open_loop.figure import plot
 
     fmu = argtypes.check_fmu(a.fmu)  # (the default is not parsed by the type)
     out = argtypes.output_folder(a.out)
@@ -82,9 +81,13 @@ def command(a) -> int:
     csv, png = out / "open_loop.csv", out / "open_loop.png"
     with paths.replacing(csv) as tmp:
         write_csv(tmp, res)
-    with paths.replacing(png) as tmp:
-        plot(tmp, res, "".join(f", {k} = {v:g}" for k, v in params.items()))
+    plotted = extras.available("matplotlib")  # the core runs without the extra [plot]
+    if plotted:
+        from pendulum_fmu.open_loop.figure import plot
+
+        with paths.replacing(png) as tmp:
+            plot(tmp, res, "".join(f", {k} = {v:g}" for k, v in params.items()))
     print(summary(res))
     print(f"wrote {csv}")
-    print(f"wrote {png}")
+    print(f"wrote {png}" if plotted else f"not written: {png} ({extras.hint('matplotlib')})")
     return 0
