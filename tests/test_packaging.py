@@ -45,7 +45,7 @@ def _without(modules, *command, cwd=None):
 @pytest.mark.parametrize(
     "modules, command, extra",
     [
-        (["dask", "distributed", "tqdm"], ["sweep", "roa", "--help"], "sweep"),
+        (["dask", "distributed", "tqdm"], ["sweep", "roa"], "sweep"),
         (["control"], ["linearize"], "linearize"),
         (["libcosimpy"], ["closed-loop", "--master", "libcosim"], "cosim"),
     ],

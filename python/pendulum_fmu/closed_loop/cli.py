@@ -15,7 +15,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from pendulum_fmu import argtypes, paths
+from pendulum_fmu import argtypes, extras, paths
 from pendulum_fmu.admission import check_accepted
 from pendulum_fmu.experiments import THETA0
 
@@ -145,6 +145,8 @@ def command(a) -> int:
         try:
             res = RUNNERS[m](**kw)
         except Exception as e:  # a master's own failure: one line, the others still run
+            if isinstance(e, ModuleNotFoundError) and extras.missing(e) is not None:
+                raise  # an extra not installed: cli.main says which, in one line
             print(f"{a.prog}: master {m} failed: {type(e).__name__}: {e}", file=sys.stderr)
             rc = 1
             continue
