@@ -15,6 +15,7 @@ mod cross_check;
 mod fmi3;
 mod package;
 mod platform;
+mod universal;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -133,16 +134,23 @@ fn run() -> Result<(), String> {
         let contents = package::Contents {
             fmu,
             extra,
-            binaries,
+            binaries: universal::merge_shared_folders(&target_dir, fmu, &binaries)?,
         };
         let path = out_dir.join(format!("{}.fmu", fmu.model_identifier));
         package::write_fmu(&path, &xml, &contents)?;
         println!("wrote {}", path.display());
         let xml3 = platform::describe(&root, fmu, &["xml3", &date])?;
-        let path3 = fmi3::write(&out_dir, &xml3, &contents)?;
+        // FMI 3.0: a folder per platform tuple, so the single libraries.
+        let contents3 = package::Contents {
+            binaries,
+            ..contents
+        };
+        let path3 = fmi3::write(&out_dir, &xml3, &contents3)?;
         println!("wrote {}", path3.display());
         if !reference.is_empty() {
-            let folders: Vec<&str> = platforms.iter().map(|p| p.fmi_folder).collect();
+            let mut folders: Vec<&str> = platforms.iter().map(|p| p.fmi_folder).collect();
+            folders.sort_unstable();
+            folders.dedup(); // the macOS platforms share darwin64
             cross_check::write(&out_dir, fmu.model_identifier, &path, &folders, &reference)?;
             println!("wrote {}", out_dir.join("cross-check").display());
         }

@@ -15,6 +15,9 @@ pub struct Platform {
     /// Cargo's file name prefix and extension of a cdylib on that platform.
     pub lib_prefix: &'static str,
     pub extension: &'static str,
+    /// macOS only: the oldest macOS the library loads on (`MACOSX_DEPLOYMENT_TARGET`,
+    /// which rustc writes into LC_BUILD_VERSION).
+    pub macos_min: Option<&'static str>,
 }
 
 pub const PLATFORMS: &[Platform] = &[
@@ -23,28 +26,33 @@ pub const PLATFORMS: &[Platform] = &[
         fmi_folder: "linux64",
         lib_prefix: "lib",
         extension: "so",
+        macos_min: None,
     },
     Platform {
         triple: "x86_64-pc-windows-gnu",
         fmi_folder: "win64",
         lib_prefix: "",
         extension: "dll",
+        macos_min: None,
     },
     Platform {
         triple: "x86_64-pc-windows-msvc",
         fmi_folder: "win64",
         lib_prefix: "",
         extension: "dll",
+        macos_min: None,
     },
     Platform {
         triple: "x86_64-apple-darwin",
         fmi_folder: "darwin64",
         lib_prefix: "lib",
         extension: "dylib",
+        // macOS 10.13 High Sierra (Rust's std runs on 10.12 and later).
+        macos_min: Some("10.13"),
     },
     // FMI 2.0.5 (section 2.3) defines linux64 and darwin64 as 64-bit x86 and
     // names the FMI 3.0 platform tuples for every other platform, so aarch64
-    // gets `aarch64-linux` / `aarch64-darwin`. The FMI 2.0 loaders checked
+    // Linux gets `aarch64-linux`. The FMI 2.0 loaders checked
     // (fmpy 0.3.32, FMI Library 2.0.3 in the FMU Compliance Checker, rust-fmi
     // 0.7 in fmi-sim) instead look in `linux64` on an aarch64 host, where a
     // multi-platform FMU must keep its x86_64 library; FMPy's pending PR 884
@@ -55,12 +63,19 @@ pub const PLATFORMS: &[Platform] = &[
         fmi_folder: "aarch64-linux",
         lib_prefix: "lib",
         extension: "so",
+        macos_min: None,
     },
+    // FMI 2.0 has no folder for Apple Silicon: like the Reference FMUs, the
+    // arm64 library goes into darwin64 beside the x86_64 one, both slices of one
+    // universal library (build-fmu merges the libraries of a shared folder), which
+    // macOS's dlopen picks the host's slice of. FMI 3.0 keeps aarch64-darwin.
     Platform {
         triple: "aarch64-apple-darwin",
-        fmi_folder: "aarch64-darwin",
+        fmi_folder: "darwin64",
         lib_prefix: "lib",
         extension: "dylib",
+        // macOS 11 Big Sur: the first on Apple Silicon.
+        macos_min: Some("11.0"),
     },
 ];
 
@@ -104,10 +119,37 @@ pub fn build_library(
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let is_host = host().is_ok_and(|h| h.triple == platform.triple);
     let mut cmd = Command::new(cargo);
+    // macOS: `cargo rustc`, whose flags after `--` reach the FMU's own crate only.
+    let subcommand = if platform.macos_min.is_some() {
+        "rustc"
+    } else {
+        "build"
+    };
     cmd.current_dir(root)
-        .args(["build", "--release", "--lib", "-p", fmu.package]);
+        .args([subcommand, "--release", "--lib", "-p", fmu.package]);
     if !is_host {
         cmd.args(["--target", platform.triple]);
+    }
+    if let Some(min) = platform.macos_min {
+        // rustc drives LLVM's ld64.lld itself (named by
+        // CARGO_TARGET_<TRIPLE>_LINKER, with the SDK stub in SDKROOT:
+        // scripts/macos-toolchain.sh), which, unlike zig's linker, honours
+        // the list of exports rustc gives it: the FMI functions only. The
+        // install name (LC_ID_DYLIB) is the archive's file name, relative,
+        // instead of the build path.
+        let install_name = format!(
+            "link-arg=@rpath/{}.{}",
+            fmu.model_identifier, platform.extension
+        );
+        cmd.env("MACOSX_DEPLOYMENT_TARGET", min).args([
+            "--",
+            "-C",
+            "linker-flavor=ld64.lld",
+            "-C",
+            "link-arg=-install_name",
+            "-C",
+            &install_name,
+        ]);
     }
     let status = cmd.status().map_err(|e| format!("cannot run cargo: {e}"))?;
     if !status.success() {
