@@ -84,8 +84,14 @@ def test_validate_fmu_finds_nothing(model):
         binaries = [n for n in z.namelist() if n.startswith("binaries/")]
     folders = {n.split("/")[1] for n in binaries}
     assert "x86_64-linux" in folders, binaries
-    assert folders <= {"x86_64-linux", "x86_64-windows", "aarch64-linux"}, binaries
-    assert all(re.fullmatch(rf"binaries/[^/]+/{model}\.(so|dll)", n) for n in binaries)
+    assert folders <= {
+        "x86_64-linux",
+        "x86_64-windows",
+        "aarch64-linux",
+        "x86_64-darwin",
+        "aarch64-darwin",
+    }, binaries
+    assert all(re.fullmatch(rf"binaries/[^/]+/{model}\.(so|dll|dylib)", n) for n in binaries)
 
 
 @pytest.mark.parametrize("model", list(FMUS))
@@ -117,7 +123,7 @@ def test_the_fmi2_fmu_keeps_its_guid(model):
     assert md2.guid != md3.guid
     with zipfile.ZipFile(fmu2) as z:
         folders = {n.split("/")[1] for n in z.namelist() if n.startswith("binaries/")}
-    assert folders <= {"linux64", "win64", "aarch64-linux"}, folders
+    assert folders <= {"linux64", "win64", "aarch64-linux", "darwin64"}, folders
 
 
 # ---- Co-Simulation ---------------------------------------------------------------------

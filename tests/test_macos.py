@@ -18,7 +18,8 @@ with the linker and SDK stub that `scripts/macos-toolchain.sh --check` reports:
   a build path); the minimum macOS is 11.0 on arm64 and at most 10.13 on x86_64; it loads
   only system libraries (/usr/lib/libSystem.B.dylib and its kin).
 - arm64 slices: an ad-hoc code signature (Apple Silicon loads nothing unsigned), whose
-  SHA-256 page hashes are recomputed here over the slice's bytes.
+  SHA-256 page hashes are recomputed here over the slice's bytes (negative control: one
+  byte of code changed fails that check).
 
 Missing binaries or tools skip with a loud reason; FMU_REQUIRE_MACOS=1 turns those skips
 into failures (scripts/test sets it when scripts/macos-toolchain.sh succeeded).
@@ -250,3 +251,18 @@ def test_macos_binaries(fmu_dir, ident, tmp_path, figures):
         )
     for name, secs in TIMINGS.items():
         figures(f"time: {name}", f"{secs:.1f} s")
+
+
+def test_a_changed_byte_breaks_the_signature(fmu_dir, tmp_path):
+    """Negative control of the signature check: one byte of code changed after signing."""
+    ident = IDENTIFIERS[0]
+    lib = member(
+        fmu_dir / "fmi3" / f"{ident}.fmu", f"binaries/aarch64-darwin/{ident}.dylib", tmp_path
+    )
+    _file, ((b, data),) = slices(lib)
+    text = b.get_section("__text")
+    assert text is not None, "no __text section"
+    where = text.offset + text.size // 2
+    tampered = data[:where] + bytes([data[where] ^ 0xFF]) + data[where + 1 :]
+    with pytest.raises(AssertionError, match="does not match its code hash"):
+        check_adhoc_signature(b, tampered, "tampered")
