@@ -131,30 +131,20 @@ pub fn build_library(
         cmd.args(["--target", platform.triple]);
     }
     if let Some(min) = platform.macos_min {
-        // rustc drives LLVM's ld64.lld itself (named by
-        // CARGO_TARGET_<TRIPLE>_LINKER, with the SDK stub in SDKROOT:
-        // scripts/macos-toolchain.sh), which, unlike zig's linker, honours
-        // the list of exports rustc gives it: the FMI functions only. The
-        // install name (LC_ID_DYLIB) is the archive's file name, relative,
-        // instead of the build path.
-        let install_name = format!(
-            "link-arg=@rpath/{}.{}",
-            fmu.model_identifier, platform.extension
-        );
-        cmd.env("MACOSX_DEPLOYMENT_TARGET", min).args([
-            "--",
-            "-C",
-            "linker-flavor=ld64.lld",
-            "-C",
-            "link-arg=-install_name",
-            "-C",
-            &install_name,
-        ]);
+        cmd.env("MACOSX_DEPLOYMENT_TARGET", min)
+            .arg("--")
+            .args(macos_link_args(fmu, platform));
     }
     let status = cmd.status().map_err(|e| format!("cannot run cargo: {e}"))?;
     if !status.success() {
+        let hint = if platform.macos_min.is_some() && !cfg!(target_os = "macos") {
+            " (the linker and SDK stub: run scripts/macos-toolchain.sh and export the \
+             NAME=value lines it prints)"
+        } else {
+            ""
+        };
         return Err(format!(
-            "cargo build of {} for {} failed",
+            "cargo build of {} for {} failed{hint}",
             fmu.package, platform.triple
         ));
     }
@@ -171,6 +161,28 @@ pub fn build_library(
         return Err(format!("{} was not built", lib.display()));
     }
     Ok(lib)
+}
+
+/// rustc's flags for a macOS library. The install name (LC_ID_DYLIB) is the
+/// archive's file name, relative, instead of the build path. Off a Mac,
+/// rustc drives LLVM's ld64.lld itself (named by CARGO_TARGET_<TRIPLE>_LINKER,
+/// the SDK stub in SDKROOT: scripts/macos-toolchain.sh), which, unlike zig's
+/// linker, honours the list of exports rustc gives it: the FMI functions only.
+/// On a Mac, Apple's linker behind cc does the same (not tried: no Mac here).
+fn macos_link_args(fmu: &FmuSpec, platform: &Platform) -> Vec<String> {
+    let install_name = format!("@rpath/{}.{}", fmu.model_identifier, platform.extension);
+    let args = if cfg!(target_os = "macos") {
+        vec![format!("link-arg=-Wl,-install_name,{install_name}")]
+    } else {
+        vec![
+            "linker-flavor=ld64.lld".to_owned(),
+            "link-arg=-install_name".to_owned(),
+            format!("link-arg={install_name}"),
+        ]
+    };
+    args.into_iter()
+        .flat_map(|a| ["-C".to_owned(), a])
+        .collect()
 }
 
 /// Runs the FMU package's `describe` binary (built for this machine) and
