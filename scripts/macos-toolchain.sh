@@ -13,9 +13,10 @@
 # honoured (zig's own Mach-O linker, behind cargo-zigbuild, ignores it). lld signs
 # the arm64 slice ad hoc, as Apple Silicon requires.
 #
-# zig ships its stub for x86_64 and arm64e only; the copy here also names plain
-# arm64 (the same functions: arm64e is arm64 with pointer authentication), which
-# lld otherwise refuses for an arm64 link.
+# zig's stub names x86_64, arm64e and arm64e.x1 for most of libSystem; the copy
+# here also names plain arm64 (the same functions: arm64e is arm64 with pointer
+# authentication), without which lld refuses an arm64 link, and drops arm64e.x1,
+# which LLVM 14's stub reader does not know.
 #
 # apt-get runs only as root (or through passwordless sudo), and
 # `apt-get update` runs at most once, only when an install fails
@@ -44,11 +45,22 @@ source "$(dirname "${BASH_SOURCE[0]}")/toolchain-lib.sh"  # parses the arguments
 for t in "${TARGETS[@]}"; do rust_target_ensure "$t"; done
 
 # ---- the linker -------------------------------------------------------------------
-# Debian's `lld` installs it as ld64.lld-<LLVM major> (bookworm: 14) in /usr/bin.
-shopt -s nullglob
-program_ensure ld64.lld lld "${LD64_LLD:-}" ld64.lld /usr/bin/ld64.lld-* /usr/lib/llvm-*/bin/ld64.lld
-shopt -u nullglob
-lld_path=$program_path
+# Debian's `lld` installs it as ld64.lld-<LLVM major> (bookworm: 14) in /usr/bin, so the
+# names are looked up again after the install.
+find_lld() {
+    local c=()
+    shopt -s nullglob
+    c=("${LD64_LLD:-}" ld64.lld /usr/bin/ld64.lld-* /usr/lib/llvm-*/bin/ld64.lld)
+    shopt -u nullglob
+    first_runnable "${c[@]}"
+}
+if lld_path=$(find_lld); then
+    say "ld64.lld: already installed ($lld_path, $("$lld_path" --version | head -n 1))"
+elif apt_install lld && lld_path=$(find_lld); then
+    say "ld64.lld: installed ($lld_path, $("$lld_path" --version | head -n 1))"
+else
+    missing+=("ld64.lld (Debian package lld)")
+fi
 
 # ---- the SDK stub: libSystem.tbd ----------------------------------------------------
 cache=${XDG_CACHE_HOME:-$HOME/.cache}/inverted-pendulum-fmu
@@ -65,8 +77,10 @@ make_sdk() {
         --only-binary=:all: -d "$tmp" "ziglang==$ZIGLANG_VERSION" >&2; then
         say "pip download ziglang==$ZIGLANG_VERSION failed"; rm -rf "$tmp"; return 1
     fi
-    # The stub, with plain arm64 beside arm64e in every target list; libc and libm are
-    # libSystem on macOS, as in Apple's SDKs.
+    # The stub, with plain arm64 beside arm64e in every target list. libc, libm, libpthread
+    # and libdl are libSystem on macOS, as in Apple's SDKs; Rust's std also asks for
+    # -liconv but calls none of it: the alias gives no extra load command, and a call
+    # would fail the link (the stub has no iconv functions), not the Mac.
     "$py" - "$tmp" "$sdk" <<'EOF' >&2 || { rm -rf "$tmp"; return 1; }
 import glob, os, re, sys, zipfile
 tmp, sdk = sys.argv[1:]
@@ -89,8 +103,6 @@ with open(os.path.join(lib, "libSystem.tbd"), "w") as f:
     f.write(text)
 for alias in ("libc.tbd", "libm.tbd", "libpthread.tbd", "libdl.tbd", "libiconv.tbd"):
     os.symlink("libSystem.tbd", os.path.join(lib, alias))
-with open(os.path.join(sdk + ".tmp", "SDKSettings.json"), "w") as f:
-    f.write('{"Version": "11.0", "CanonicalName": "macosx11.0"}\n')
 EOF
     rm -rf "$tmp" "$sdk"
     mv "$sdk.tmp" "$sdk"

@@ -1,4 +1,4 @@
-# Shared helpers of the toolchain scripts (windows-, aarch64-, importers-toolchain.sh).
+# Shared helpers of the toolchain scripts (windows-, aarch64-, macos-, importers-toolchain.sh).
 # Source it after setting TOOL (the prefix of every message), with the script's arguments
 # still in place: it reads them ([--check] sets check_only=true: install and build nothing;
 # -h/--help prints the script's header comment). Messages go to stderr, so that a script's
