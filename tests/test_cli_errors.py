@@ -73,6 +73,8 @@ CASES = [
     ("an-csv-missing", "animate {out}/none.csv --out {out}/a.gif", "csv"),
     ("an-csv-columns", "animate {bad} --out {out}/a.gif", "csv"),
     ("an-csv-readme", f"animate {README} --out {{out}}/a.gif", "csv"),
+    ("an-out-suffix", "animate {csv} --out {out}/a", "--out"),
+    ("an-strip-suffix", "animate {csv} --out {out}/a.gif --strip {out}/s.gif", "--strip"),
     # ---- linearize
     ("li-param-unit", "linearize --out {out} --param m=0.3kg", "--param"),
     ("li-param-refused", "linearize --out {out} --param M=0", "--param"),

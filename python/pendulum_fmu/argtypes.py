@@ -174,6 +174,16 @@ def output_folder(path, argument: str = "--out") -> Path:
     return p
 
 
+def output_file(path, suffix: str, argument: str) -> Path:
+    """A file to write, of the kind its suffix names (the writers go by it), in an output
+    folder."""
+    p = Path(path)
+    if p.suffix.lower() != suffix:
+        raise UsageError(argument, str(p), f"a file name ending in {suffix}")
+    output_folder(p.parent, argument)
+    return p
+
+
 # ---- NAME=VALUE ----------------------------------------------------------------------------
 
 

@@ -72,9 +72,13 @@ def command(a) -> int:
         fmu = argtypes.check_fmu(a.fmu or paths.pendulum_fmu(), "--fmu (or give --l)")
         l = default_l(fmu)
     out = a.out or a.csv.with_suffix(".gif")
-    for flag, path in (("--out", out), ("--strip", a.strip), ("--mp4", a.mp4)):
+    for flag, path, suffix in (
+        ("--out", out, ".gif"),
+        ("--strip", a.strip, ".png"),
+        ("--mp4", a.mp4, ".mp4"),
+    ):
         if path is not None:
-            argtypes.output_folder(Path(path).parent, flag)
+            argtypes.output_file(path, suffix, flag)
     kw = dict(
         l=l,
         fps=a.fps,
