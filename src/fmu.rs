@@ -9,7 +9,7 @@ use fmu_model_description::{
     ScalarVariable as Sv, UnitDefinition, si,
 };
 
-use fmu_runtime::solver::{DormandPrince45, Rk4, Rosenbrock23, Solver};
+use fmu_runtime::solver::{Dop853, DormandPrince45, Rk4, Rosenbrock23, Solver};
 use fmu_runtime::{FmuModel, LOG_CATEGORIES, Variable};
 
 use crate::pendulum::{self, Parameters, State};
@@ -27,6 +27,12 @@ pub const LOCAL_TOLERANCE: f64 = 1.0 / 300.0;
 pub const DORMAND_PRINCE_45: i32 = 1;
 pub const RK4: i32 = 2;
 pub const ROSENBROCK_23: i32 = 3;
+pub const DOP853: i32 = 4;
+
+/// DOP853's steps are held to this fraction of the tolerance: the same
+/// amplification as for Dormand-Prince (see [`LOCAL_TOLERANCE`]), measured
+/// on the tutorial by `cargo bench --bench work_precision`.
+pub const DOP853_LOCAL_TOLERANCE: f64 = 1.0 / 300.0;
 
 /// The model as the FMU sees it: parameters, input, states, solver options.
 #[allow(non_snake_case)]
@@ -37,7 +43,7 @@ pub struct InvertedPendulum {
     pub x: State,
     /// Force on the cart, N.
     pub F: f64,
-    /// [`DORMAND_PRINCE_45`], [`RK4`] or [`ROSENBROCK_23`].
+    /// [`DORMAND_PRINCE_45`], [`RK4`], [`ROSENBROCK_23`] or [`DOP853`].
     pub solver: i32,
     /// RK4's internal step, s.
     pub fixed_step: f64,
@@ -107,6 +113,11 @@ const SOLVER_TYPE: EnumerationType = EnumerationType {
             name: "Rosenbrock23",
             value: ROSENBROCK_23,
             description: "L-stable Rosenbrock 2(3) with the analytic Jacobian, error-controlled by the tolerance: for stiff settings (large friction b, tiny inertia)",
+        },
+        EnumerationItem {
+            name: "DOP853",
+            value: DOP853,
+            description: "Hairer's DOP853, order 8 with a continuous extension of order 7, error-controlled by the tolerance: cheapest at tight tolerances",
         },
     ],
 };
@@ -329,7 +340,7 @@ impl FmuModel for InvertedPendulum {
         if !(self.fixed_step > 0.0 && self.fixed_step.is_finite()) {
             return Err(format!("fixedStep = {} must be > 0", self.fixed_step));
         }
-        if ![DORMAND_PRINCE_45, RK4, ROSENBROCK_23].contains(&self.solver) {
+        if ![DORMAND_PRINCE_45, RK4, ROSENBROCK_23, DOP853].contains(&self.solver) {
             return Err(format!("solver = {} is not an item of Solver", self.solver));
         }
         Ok(())
@@ -353,6 +364,10 @@ impl FmuModel for InvertedPendulum {
         match self.solver {
             RK4 => Solver::Rk4(Rk4::new(self.fixed_step)),
             ROSENBROCK_23 => Solver::Rosenbrock23(Rosenbrock23::new(tolerance, tolerance)),
+            DOP853 => {
+                let local = tolerance * DOP853_LOCAL_TOLERANCE;
+                Solver::Dop853(Dop853::new(local, local))
+            }
             _ => {
                 let local = tolerance * LOCAL_TOLERANCE;
                 Solver::DormandPrince45(DormandPrince45::new(local, local))

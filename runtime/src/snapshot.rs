@@ -4,7 +4,7 @@
 //! ```text
 //! offset  size  field
 //! 0       8     magic "RSFMI2ST"
-//! 8       2     format version (little endian), currently 2
+//! 8       2     format version (little endian), currently 3
 //! 10      16    the FMU's GUID (its bytes): a state of another FMU is refused
 //! 26      4     payload length n (little endian)
 //! 30      n     payload (below)
@@ -13,7 +13,7 @@
 //! payload: machine state (u8), terminated (u8), stop time defined (u8),
 //!          inputs changed since the last communication point (u8),
 //!          time, start time, stop time, tolerance, last successful time (f64),
-//!          solver kind (u8: 1 Dormand-Prince, 2 RK4, 3 Rosenbrock) and its
+//!          solver kind (u8: 1 Dormand-Prince, 2 RK4, 3 Rosenbrock, 4 DOP853) and its
 //!          memory: settings, step size, the controller's memory, where it
 //!          stands and the continuous extension of its last step (flags as
 //!          u8, numbers as f64; `solver::memory` lists the fields),
@@ -26,6 +26,7 @@
 //!
 //! Version 1 (before the integrator stepped past communication points)
 //! held no look-ahead; such a blob is refused with a message that says so.
+//! Version 2 is version 3 without solver kind 4 (DOP853), and is read.
 //!
 //! All numbers are little endian. Nothing in it is a pointer, so a state
 //! written by one process restores in another. Decoding checks every field
@@ -48,7 +49,9 @@ pub trait MachineCode: Copy {
 }
 
 const MAGIC: &[u8; 8] = b"RSFMI2ST";
-const VERSION: u16 = 2;
+const VERSION: u16 = 3;
+/// The oldest version read (a subset of this one).
+const OLDEST: u16 = 2;
 const HEADER: usize = 8 + 2 + 16 + 4;
 const CHECKSUM: usize = 8;
 
@@ -131,8 +134,7 @@ pub(crate) fn encode<M: FmuModel, St: MachineCode>(
     }
     // The memory goes after its kind: written to a scratch buffer first.
     let (mut kind, mut memory) = (0, Writer(Vec::new()));
-    let mut solver = sim.solver;
-    solver.write(&mut kind, &mut memory);
+    sim.solver_with_extension().write(&mut kind, &mut memory);
     p.u8(kind);
     p.0.extend_from_slice(&memory.0);
     write_variables(&mut p, &sim.model);
@@ -249,12 +251,12 @@ fn payload<'a>(bytes: &'a [u8], guid: &[u8; 16]) -> Result<&'a [u8], String> {
     if version == 1 {
         return Err(format!(
             "serialized FMU state format version 1 is from an older release of this FMU, \
-             whose integrator kept no look-ahead; this FMU reads version {VERSION} only"
+             whose integrator kept no look-ahead; this FMU reads versions {OLDEST} to {VERSION}"
         ));
     }
-    if version != VERSION {
+    if !(OLDEST..=VERSION).contains(&version) {
         return Err(format!(
-            "serialized FMU state format version {version} is not supported (this FMU reads {VERSION})"
+            "serialized FMU state format version {version} is not supported (this FMU reads {OLDEST} to {VERSION})"
         ));
     }
     if &bytes[10..26] != guid {

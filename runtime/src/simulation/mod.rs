@@ -6,8 +6,10 @@
 //! - [`values`]: getting and setting variables;
 //! - [`derivatives`]: directional and output derivatives from the declared
 //!   partials;
-//! - [`stepping`]: the Co-Simulation step (check, integrate, settle).
+//! - [`stepping`]: the Co-Simulation step (check, integrate, settle);
+//! - [`crossing`]: where the bound is reached inside a step.
 
+pub(crate) mod crossing;
 pub(crate) mod derivatives;
 pub(crate) mod stepping;
 pub(crate) mod values;

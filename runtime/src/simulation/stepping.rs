@@ -17,13 +17,16 @@
 //!
 //! **The bound.** Where the model's bound function reaches 0 inside the
 //! step, the crossing is located on the continuous extension (Illinois
-//! regula falsi, to 1e-12 s) and the FMU stops there.
+//! regula falsi, [`super::crossing`]) and the FMU stops there.
 
+use super::crossing::locate;
 use super::{Simulation, Work, same_time};
 use crate::declarations::state_jacobian;
 use crate::input::MovingInput;
 use crate::model::FmuModel;
-use crate::solver::{Budget, DIVERGED, Failure, MAX_STEPS_PER_CALL, OdeSystem, StateVector};
+use crate::solver::{
+    Budget, DIVERGED, Failure, MAX_STEPS_PER_CALL, OdeSystem, Solver, StateVector,
+};
 use crate::status::Refusal;
 
 /// How a step ended.
@@ -42,9 +45,6 @@ pub(crate) enum StepEnd {
 /// per step after a restart.
 const FORECAST_AFTER: u32 = 64;
 
-/// Where the bound function may be 0: within the tolerance of time.
-const EVENT_TIME_TOL: f64 = 1e-12;
-
 /// The model as the integrator sees it: `f(t, x)` with the inputs at `t`.
 struct ModelSystem<'a, M: FmuModel> {
     /// The model at the start of the step.
@@ -58,6 +58,20 @@ struct ModelSystem<'a, M: FmuModel> {
     jacobian: Option<M>,
     /// Counts of the evaluations.
     work: Work,
+}
+
+impl<'a, M: FmuModel> ModelSystem<'a, M> {
+    /// The model as it stands, its inputs held.
+    fn held(start: &'a M, inputs: &'a [MovingInput<M>], t0: f64) -> Self {
+        Self {
+            start,
+            inputs,
+            t0,
+            moving: None,
+            jacobian: None,
+            work: Work::default(),
+        }
+    }
 }
 
 /// `model` with the inputs set to their values at `t`, from their values
@@ -179,7 +193,7 @@ impl<M: FmuModel> Simulation<M> {
         if !land && g0.is_none() {
             // Stepping across, the last step covers this one: read it off
             // the continuous extension.
-            if let Some(x) = self.solver.covering(t0, t_end) {
+            if let Some(x) = self.with_held_system(|solver, sys| solver.covering(sys, t0, t_end)) {
                 self.model.set_states(&x);
                 (self.time, self.last_successful_time) = (t_end, t_end);
                 return Err(StepEnd::Reached);
@@ -232,7 +246,7 @@ impl<M: FmuModel> Simulation<M> {
     /// The state at an internal step's end `t` (s), for the importer to read
     /// during the step (FMI 3.0 intermediate update).
     pub(crate) fn show_internal(&mut self, t: f64) {
-        if let Some(x) = self.solver.interpolate(t) {
+        if let Some(x) = self.with_held_system(|solver, sys| solver.interpolate(sys, t)) {
             self.model.set_states(&x);
             self.time = t;
         }
@@ -263,8 +277,7 @@ impl<M: FmuModel> Simulation<M> {
         // RK4 has no extension: its position, which may differ from the
         // end by the rounding of many fixed steps added up.
         let x = self
-            .solver
-            .interpolate(time)
+            .with_held_system(|solver, sys| solver.interpolate(sys, time))
             .or_else(|| {
                 self.solver
                     .position()
@@ -284,6 +297,30 @@ impl<M: FmuModel> Simulation<M> {
             self.stop(time);
         }
         end
+    }
+
+    /// `read` on the integrator and the model as it stands, its inputs held,
+    /// as the system of the integrator's last step: a step's extension
+    /// outlives the call only while nothing the right-hand side depends on
+    /// changed (setting a value or an input that moved forgets it), and
+    /// within a call whose inputs move it is evaluated where the bound is
+    /// searched, with the moving inputs.
+    fn with_held_system<R>(
+        &mut self,
+        read: impl FnOnce(&mut Solver<M::State>, &mut ModelSystem<'_, M>) -> R,
+    ) -> R {
+        let mut sys = ModelSystem::held(&self.model, &self.inputs, self.time);
+        let r = read(&mut self.solver, &mut sys);
+        self.work.right_hand_sides += sys.work.right_hand_sides;
+        r
+    }
+
+    /// The integrator with its last step's extension evaluated, for an FMU
+    /// state to keep.
+    pub(crate) fn solver_with_extension(&self) -> Solver<M::State> {
+        let mut solver = self.solver;
+        solver.complete_extension(&mut ModelSystem::held(&self.model, &self.inputs, self.time));
+        solver
     }
 
     /// Time and the inputs move on from `t0` to `t`.
@@ -351,9 +388,8 @@ impl<M: FmuModel> Stepper<'_, M> {
     /// Steps until the end of the plan's step is covered (the integrator may
     /// stand past it), never past its limit, searching each step's part
     /// after its start for the bound; with `report`, returns after each
-    /// internal step that ends within the step. `sys` is built when the
-    /// first step is needed (an extension that already covers the step
-    /// needs none) and left to the caller for its counts.
+    /// internal step that ends within the step. `sys` is left to the caller
+    /// for its counts.
     fn advance<'s>(
         &mut self,
         plan: &mut StepPlan<M::State>,
@@ -364,11 +400,15 @@ impl<M: FmuModel> Stepper<'_, M> {
         Self: 's,
     {
         let t_end = plan.t_end;
+        let sys = sys.get_or_insert_with(|| ModelSystem {
+            moving: plan.moves.then(|| self.model.clone()),
+            ..ModelSystem::held(self.model, self.inputs, plan.t0)
+        });
         let mut stepped = false;
         loop {
             let (t, x) = self.solver.position().ok_or(Failure::NoPosition)?;
             if t > plan.unsearched.t {
-                if let Some(crossing) = self.search(&mut plan.unsearched, t, &x, t_end) {
+                if let Some(crossing) = self.search(sys, &mut plan.unsearched, t, &x, t_end) {
                     return Ok(Progress::Bound(crossing));
                 }
             }
@@ -388,14 +428,6 @@ impl<M: FmuModel> Stepper<'_, M> {
             if plan.budget.used >= FORECAST_AFTER && h > 0.0 && settled {
                 plan.budget.check_reach(t, h, t_end)?;
             }
-            let sys = sys.get_or_insert_with(|| ModelSystem {
-                start: self.model,
-                inputs: self.inputs,
-                t0: plan.t0,
-                moving: plan.moves.then(|| self.model.clone()),
-                jacobian: None,
-                work: Work::default(),
-            });
             self.solver
                 .step(sys, plan.heading, plan.limit, &mut plan.budget)?;
             plan.accepted += 1;
@@ -409,53 +441,29 @@ impl<M: FmuModel> Stepper<'_, M> {
     }
 
     /// Searches the last step's part from `from.t` to its end `t` (s, state
-    /// `x`) for the bound, and moves `from` on to `t`. `Some(crossing)` when
-    /// the bound is reached there, no later than `t_end`.
-    fn search(&mut self, from: &mut Unsearched, t: f64, x: &M::State, t_end: f64) -> Option<f64> {
+    /// `x`) for the bound, on the step's continuous extension (of the system
+    /// `sys`), and moves `from` on to `t`. `Some(crossing)` when the bound
+    /// is reached there, no later than `t_end`.
+    fn search(
+        &mut self,
+        sys: &mut ModelSystem<'_, M>,
+        from: &mut Unsearched,
+        t: f64,
+        x: &M::State,
+        t_end: f64,
+    ) -> Option<f64> {
         let g = self.model.bound(x);
         let crossing = match (from.g, g) {
-            (Some(ga), Some(gb)) if ga > 0.0 && gb <= 0.0 => Some(self.locate(from.t, ga, t, gb)),
+            (Some(ga), Some(gb)) if ga > 0.0 && gb <= 0.0 => {
+                let (solver, model) = (&mut *self.solver, self.model);
+                Some(locate(from.t, ga, t, gb, |t| {
+                    solver.interpolate(sys, t).and_then(|x| model.bound(&x))
+                }))
+            }
             _ => None,
         };
         *from = Unsearched { t, g };
         crossing.filter(|&c| c <= t_end || same_time(c, t_end))
-    }
-
-    /// The first time in `(a, b]` where the bound function reaches 0 on the
-    /// continuous extension, `g(a) = ga > 0 >= g(b) = gb`: Illinois regula
-    /// falsi (a bisection every third step), to [`EVENT_TIME_TOL`].
-    fn locate(&mut self, mut a: f64, mut ga: f64, mut b: f64, mut gb: f64) -> f64 {
-        let mut side = 0;
-        for i in 0..100 {
-            if b - a <= EVENT_TIME_TOL * b.abs().max(1.0) {
-                break;
-            }
-            let secant = b - gb * (b - a) / (gb - ga);
-            let t = if i % 3 == 2 || !(secant > a && secant < b) {
-                0.5 * (a + b)
-            } else {
-                secant
-            };
-            let g = self
-                .solver
-                .interpolate(t)
-                .and_then(|x| self.model.bound(&x))
-                .unwrap_or(gb);
-            if g > 0.0 {
-                (a, ga) = (t, g);
-                if side == 1 {
-                    gb *= 0.5;
-                }
-                side = 1;
-            } else {
-                (b, gb) = (t, g);
-                if side == -1 {
-                    ga *= 0.5;
-                }
-                side = -1;
-            }
-        }
-        b
     }
 }
 

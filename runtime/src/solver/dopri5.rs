@@ -118,7 +118,7 @@ impl<S: StateVector> Embedded<S> for Dopri5 {
     }
 
     #[inline]
-    fn dense(k: &[S; 6], y0: &S, y1: &S, h: f64) -> [S; 5] {
+    fn dense<O: OdeSystem<S>>(_: &mut O, _: f64, k: &[S; 6], y0: &S, y1: &S, h: f64) -> [S; 5] {
         let [k1, k3, k4, k5, k6, k7] = *k;
         let dy = *y1 - *y0;
         let bspl = k1 * h - dy;
@@ -146,30 +146,7 @@ impl<S: StateVector> Embedded<S> for Dopri5 {
         k1: &S,
         t_end: f64,
     ) -> f64 {
-        let span = t_end - t;
-        let d0 = tol.norm(y, y, y);
-        let d1 = tol.norm(k1, y, y);
-        let h0 = if d0 < 1e-5 || d1 < 1e-5 {
-            1e-6
-        } else {
-            0.01 * d0 / d1
-        };
-        let h0 = h0.min(span);
-        let k2 = sys.f(t + h0, &(*y + *k1 * h0));
-        let d2 = tol.norm(&(k2 - *k1), y, y) / h0;
-        let dmax = d1.max(d2);
-        let h1 = if dmax <= 1e-15 {
-            (h0 * 1e-3).max(1e-6)
-        } else {
-            (0.01 / dmax).powf(0.2)
-        };
-        let h = (100.0 * h0).min(h1);
-        match h.is_finite() && h > 0.0 {
-            true => h,
-            // Without a usable estimate: the whole span, if it has an end.
-            false if span.is_finite() => span,
-            false => 1e-6,
-        }
+        super::driver::hairer_initial_step(sys, tol, t, y, k1, t_end, 5.0)
     }
 }
 

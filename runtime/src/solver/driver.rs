@@ -87,9 +87,17 @@ pub(crate) trait Embedded<S: StateVector>: Copy {
         t_end: f64,
     ) -> f64;
 
-    /// The continuous extension of an accepted step of size `h` from `y0`
-    /// to `y1`.
-    fn dense(stages: &Self::Stages, y0: &S, y1: &S, h: f64) -> Self::Dense;
+    /// The continuous extension of an accepted step of size `h` from
+    /// `(t0, y0)` to `y1` (DOP853 evaluates `sys` for it; the system must be
+    /// the one the step integrated).
+    fn dense<O: OdeSystem<S>>(
+        sys: &mut O,
+        t0: f64,
+        stages: &Self::Stages,
+        y0: &S,
+        y1: &S,
+        h: f64,
+    ) -> Self::Dense;
 
     /// The extension at `theta = (t - t0) / h` in `[0, 1]`.
     fn interpolate(dense: &Self::Dense, theta: f64) -> S;
@@ -256,6 +264,43 @@ mod fast {
             assert_eq!(super::exp2(f64::NEG_INFINITY), 0.0);
             assert!((super::log2(f64::MIN_POSITIVE / 4.0) + 1024.0).abs() < 1e-4);
         }
+    }
+}
+
+/// Hairer's HINIT: the first step size from `(t, y)` with `k1 = f(t, y)`
+/// toward `t_end` for a method of order `order`.
+pub(crate) fn hairer_initial_step<S: StateVector, O: OdeSystem<S>>(
+    sys: &mut O,
+    tol: &Tolerance,
+    t: f64,
+    y: &S,
+    k1: &S,
+    t_end: f64,
+    order: f64,
+) -> f64 {
+    let span = t_end - t;
+    let d0 = tol.norm(y, y, y);
+    let d1 = tol.norm(k1, y, y);
+    let h0 = if d0 < 1e-5 || d1 < 1e-5 {
+        1e-6
+    } else {
+        0.01 * d0 / d1
+    };
+    let h0 = h0.min(span);
+    let k2 = sys.f(t + h0, &(*y + *k1 * h0));
+    let d2 = tol.norm(&(k2 - *k1), y, y) / h0;
+    let dmax = d1.max(d2);
+    let h1 = if dmax <= 1e-15 {
+        (h0 * 1e-3).max(1e-6)
+    } else {
+        (0.01 / dmax).powf(1.0 / order)
+    };
+    let h = (100.0 * h0).min(h1);
+    match h.is_finite() && h > 0.0 {
+        true => h,
+        // Without a usable estimate: the whole span, if it has an end.
+        false if span.is_finite() => span,
+        false => 1e-6,
     }
 }
 
@@ -430,21 +475,21 @@ impl<S: StateVector, P: Embedded<S>> ErrorControlled<S, P> {
     }
 
     /// The solution at `t` in the last accepted step, from its continuous
-    /// extension (evaluated the first time it is needed). `None` without a
-    /// last step.
+    /// extension (evaluated the first time it is needed, with `sys`, the
+    /// system the step integrated). `None` without a last step.
     #[inline]
-    pub fn interpolate(&mut self, t: f64) -> Option<S> {
+    pub fn interpolate<O: OdeSystem<S>>(&mut self, sys: &mut O, t: f64) -> Option<S> {
         let end = self.position.as_ref()?;
         let step = self.last.as_mut()?;
         if t == end.t {
             return Some(end.y);
         }
-        Some(Self::evaluate(step, &end.y, t))
+        Some(Self::evaluate(sys, step, &end.y, t))
     }
 
     /// The solution at `t_end` when the last step covers `[t0, t_end]`.
     #[inline]
-    pub fn covering(&mut self, t0: f64, t_end: f64) -> Option<S> {
+    pub fn covering<O: OdeSystem<S>>(&mut self, sys: &mut O, t0: f64, t_end: f64) -> Option<S> {
         let end = self.position.as_ref()?;
         let step = self.last.as_mut()?;
         if !(end.t >= t_end && step.t0 <= t0) {
@@ -453,16 +498,21 @@ impl<S: StateVector, P: Embedded<S>> ErrorControlled<S, P> {
         Some(if t_end == end.t {
             end.y
         } else {
-            Self::evaluate(step, &end.y, t_end)
+            Self::evaluate(sys, step, &end.y, t_end)
         })
     }
 
     #[inline]
-    fn evaluate(step: &mut LastStep<S, P::Stages, P::Dense>, y1: &S, t: f64) -> S {
+    fn evaluate<O: OdeSystem<S>>(
+        sys: &mut O,
+        step: &mut LastStep<S, P::Stages, P::Dense>,
+        y1: &S,
+        t: f64,
+    ) -> S {
         let dense = match step.extension {
             Extension::Dense(d) => d,
             Extension::Stages { y0, stages } => {
-                let d = P::dense(&stages, &y0, y1, step.h);
+                let d = P::dense(sys, step.t0, &stages, &y0, y1, step.h);
                 step.extension = Extension::Dense(d);
                 d
             }
@@ -470,9 +520,19 @@ impl<S: StateVector, P: Embedded<S>> ErrorControlled<S, P> {
         P::interpolate(&dense, (t - step.t0) / step.h)
     }
 
-    /// The last step's continuous extension, evaluated (for FMU states).
-    pub fn dense(&mut self) -> Option<(f64, f64, P::Dense)> {
-        self.interpolate(self.position?.t)?;
+    /// Evaluates the last step's continuous extension now (with `sys`, the
+    /// system the step integrated), if there is one.
+    pub fn complete<O: OdeSystem<S>>(&mut self, sys: &mut O) {
+        if let (Some(end), Some(step)) = (self.position.as_ref(), self.last.as_mut()) {
+            if step.h > 0.0 {
+                Self::evaluate(sys, step, &end.y, step.t0);
+            }
+        }
+    }
+
+    /// The last step's continuous extension, if evaluated (see
+    /// [`ErrorControlled::complete`]; for FMU states).
+    pub fn dense(&self) -> Option<(f64, f64, P::Dense)> {
         match self.last? {
             LastStep {
                 t0,

@@ -4,7 +4,7 @@
 //! is the FMU-state format's (`crate::snapshot`).
 
 use super::driver::{DenseStates, Embedded, ErrorControlled, Extension, LastStep, Position};
-use super::{DormandPrince45, Rk4, Rosenbrock23, Solver, StateVector};
+use super::{Dop853, DormandPrince45, Rk4, Rosenbrock23, Solver, StateVector};
 
 /// Where the numbers go.
 pub(crate) trait Sink {
@@ -36,7 +36,9 @@ fn read_state<S: StateVector>(src: &mut dyn Source, what: &str) -> Result<S, Str
 }
 
 impl<S: StateVector, P: Embedded<S>> ErrorControlled<S, P> {
-    fn write(&mut self, out: &mut dyn Sink) {
+    /// The last step's extension must be evaluated
+    /// ([`Solver::complete_extension`]); one that is not is not kept.
+    fn write(&self, out: &mut dyn Sink) {
         for v in [self.tol.rtol, self.tol.atol, self.h, self.err_prev] {
             out.f64(v);
         }
@@ -104,13 +106,14 @@ impl<S: StateVector, P: Embedded<S>> ErrorControlled<S, P> {
 }
 
 impl<S: StateVector> Solver<S> {
-    /// Writes the kind (1 Dormand-Prince, 2 RK4, 3 Rosenbrock), then the
+    /// Writes the kind (1 Dormand-Prince, 2 RK4, 3 Rosenbrock, 4 DOP853;
+    /// the format version that brought it is the caller's), then the
     /// settings and memory: Dormand-Prince and Rosenbrock: rtol, atol, the
     /// next step size, the last error, whether the last trial was rejected,
     /// the position (flag; time, state, flag, derivative), the last step
     /// (flag; start, size, its continuous extension); RK4: its step, the
     /// position (flag; time, state).
-    pub(crate) fn write(&mut self, kind: &mut u8, out: &mut dyn Sink) {
+    pub(crate) fn write(&self, kind: &mut u8, out: &mut dyn Sink) {
         match self {
             Solver::DormandPrince45(s) => {
                 *kind = 1;
@@ -129,6 +132,10 @@ impl<S: StateVector> Solver<S> {
                 *kind = 3;
                 s.0.write(out);
             }
+            Solver::Dop853(s) => {
+                *kind = 4;
+                s.0.write(out);
+            }
         }
     }
 
@@ -141,6 +148,7 @@ impl<S: StateVector> Solver<S> {
             3 => Ok(Solver::Rosenbrock23(Rosenbrock23(ErrorControlled::read(
                 src,
             )?))),
+            4 => Ok(Solver::Dop853(Dop853(ErrorControlled::read(src)?))),
             2 => {
                 let h = src.f64("step size")?;
                 if h <= 0.0 {

@@ -1,6 +1,8 @@
 //! The integrators the FMU steps itself with. Pure Rust; knows nothing of FMI.
 //!
-//! - [`DormandPrince45`]: explicit, error-controlled, 5th order (the default);
+//! - [`DormandPrince45`]: explicit, error-controlled, 5th order;
+//! - [`Dop853`]: explicit, error-controlled, 8th order with a continuous
+//!   extension of order 7: for tight tolerances;
 //! - [`Rk4`]: explicit, fixed step;
 //! - [`Rosenbrock23`]: linearly implicit and L-stable, error-controlled, with
 //!   the model's Jacobian: for stiff settings, where the explicit pair's step
@@ -32,6 +34,7 @@ macro_rules! error_controlled {
     };
 }
 
+mod dop853;
 mod dopri5;
 mod driver;
 pub(crate) mod memory;
@@ -41,6 +44,7 @@ mod rosenbrock;
 use std::fmt::Debug;
 use std::ops::{Add, Mul, Sub};
 
+pub use dop853::{Dop853, step_with_extension as dop853_step_with_extension};
 pub use dopri5::DormandPrince45;
 pub(crate) use driver::{
     Control, Embedded, ErrorControlled, Tolerance, Trial, TrialStep, Unprepared,
@@ -300,6 +304,7 @@ pub enum Solver<S: StateVector> {
     DormandPrince45(DormandPrince45<S>),
     Rk4(Rk4<S>),
     Rosenbrock23(Rosenbrock23<S>),
+    Dop853(Dop853<S>),
 }
 
 impl<S: StateVector> Solver<S> {
@@ -344,6 +349,7 @@ impl<S: StateVector> Solver<S> {
     pub(crate) fn restart(&mut self, t: f64, y: &S) {
         match self {
             Solver::DormandPrince45(s) => s.0.restart(t, y),
+            Solver::Dop853(s) => s.0.restart(t, y),
             Solver::Rk4(s) => s.restart(t, y),
             Solver::Rosenbrock23(s) => s.0.restart(t, y),
         }
@@ -354,6 +360,7 @@ impl<S: StateVector> Solver<S> {
     pub(crate) fn position(&self) -> Option<(f64, S)> {
         match self {
             Solver::DormandPrince45(s) => s.0.position.map(|p| (p.t, p.y)),
+            Solver::Dop853(s) => s.0.position.map(|p| (p.t, p.y)),
             Solver::Rk4(s) => s.position,
             Solver::Rosenbrock23(s) => s.0.position.map(|p| (p.t, p.y)),
         }
@@ -370,6 +377,7 @@ impl<S: StateVector> Solver<S> {
     ) -> Result<(), Failure> {
         match self {
             Solver::DormandPrince45(s) => s.0.step(sys, target, limit, budget),
+            Solver::Dop853(s) => s.0.step(sys, target, limit, budget),
             Solver::Rk4(s) => s.step(sys, limit, budget),
             Solver::Rosenbrock23(s) => s.0.step(sys, target, limit, budget),
         }
@@ -380,6 +388,7 @@ impl<S: StateVector> Solver<S> {
     pub(crate) fn next_step_size(&self) -> f64 {
         match self {
             Solver::DormandPrince45(s) => s.0.h,
+            Solver::Dop853(s) => s.0.h,
             Solver::Rk4(s) => s.h,
             Solver::Rosenbrock23(s) => s.0.h,
         }
@@ -391,30 +400,50 @@ impl<S: StateVector> Solver<S> {
     pub(crate) fn last_step_size(&self) -> Option<f64> {
         match self {
             Solver::DormandPrince45(s) => s.0.last.map(|l| l.h),
+            Solver::Dop853(s) => s.0.last.map(|l| l.h),
             Solver::Rk4(s) => Some(s.h),
             Solver::Rosenbrock23(s) => s.0.last.map(|l| l.h),
         }
     }
 
-    /// The solution at `t` within the last step (its continuous extension);
-    /// `None` without one.
+    /// The solution at `t` within the last step (its continuous extension,
+    /// evaluated with `sys`, the system the step integrated, the first time
+    /// it is needed); `None` without one.
     #[inline]
-    pub(crate) fn interpolate(&mut self, t: f64) -> Option<S> {
+    pub(crate) fn interpolate<O: OdeSystem<S>>(&mut self, sys: &mut O, t: f64) -> Option<S> {
         match self {
-            Solver::DormandPrince45(s) => s.0.interpolate(t),
+            Solver::DormandPrince45(s) => s.0.interpolate(sys, t),
+            Solver::Dop853(s) => s.0.interpolate(sys, t),
             Solver::Rk4(s) => s.position.filter(|p| p.0 == t).map(|p| p.1),
-            Solver::Rosenbrock23(s) => s.0.interpolate(t),
+            Solver::Rosenbrock23(s) => s.0.interpolate(sys, t),
         }
     }
 
     /// The solution at `t_end` when the last step covers `[t0, t_end]`
     /// (the integrator stands at or past `t_end`), from its extension.
     #[inline]
-    pub(crate) fn covering(&mut self, t0: f64, t_end: f64) -> Option<S> {
+    pub(crate) fn covering<O: OdeSystem<S>>(
+        &mut self,
+        sys: &mut O,
+        t0: f64,
+        t_end: f64,
+    ) -> Option<S> {
         match self {
-            Solver::DormandPrince45(s) => s.0.covering(t0, t_end),
-            Solver::Rosenbrock23(s) => s.0.covering(t0, t_end),
+            Solver::DormandPrince45(s) => s.0.covering(sys, t0, t_end),
+            Solver::Dop853(s) => s.0.covering(sys, t0, t_end),
+            Solver::Rosenbrock23(s) => s.0.covering(sys, t0, t_end),
             Solver::Rk4(_) => None,
+        }
+    }
+
+    /// Evaluates the last step's continuous extension now, with `sys`, the
+    /// system the step integrated (before an FMU state keeps it).
+    pub(crate) fn complete_extension<O: OdeSystem<S>>(&mut self, sys: &mut O) {
+        match self {
+            Solver::DormandPrince45(s) => s.0.complete(sys),
+            Solver::Dop853(s) => s.0.complete(sys),
+            Solver::Rosenbrock23(s) => s.0.complete(sys),
+            Solver::Rk4(_) => {}
         }
     }
 
@@ -428,6 +457,7 @@ impl<S: StateVector> Solver<S> {
     pub fn same_configuration(&self, other: &Self) -> bool {
         match (self, other) {
             (Solver::DormandPrince45(a), Solver::DormandPrince45(b)) => a.0.tol == b.0.tol,
+            (Solver::Dop853(a), Solver::Dop853(b)) => a.0.tol == b.0.tol,
             (Solver::Rk4(a), Solver::Rk4(b)) => a.h == b.h,
             (Solver::Rosenbrock23(a), Solver::Rosenbrock23(b)) => a.0.tol == b.0.tol,
             _ => false,
@@ -440,6 +470,7 @@ impl<S: StateVector> Solver<S> {
     pub fn invalidate(&mut self) {
         match self {
             Solver::DormandPrince45(s) => s.0.invalidate(),
+            Solver::Dop853(s) => s.0.invalidate(),
             Solver::Rosenbrock23(s) => s.0.invalidate(),
             Solver::Rk4(s) => s.position = None,
         }
@@ -470,102 +501,4 @@ pub(crate) fn reaches(t: f64, h: f64, t_end: f64) -> bool {
 }
 
 #[cfg(test)]
-pub(crate) mod test_problems {
-    use nalgebra::Vector2;
-
-    use super::Tolerance;
-
-    /// y'' = -y, y(0) = (1, 0): exact solution (cos t, -sin t).
-    pub fn oscillator(_t: f64, y: &Vector2<f64>) -> Vector2<f64> {
-        Vector2::new(y[1], -y[0])
-    }
-
-    pub fn oscillator_exact(t: f64) -> Vector2<f64> {
-        Vector2::new(t.cos(), -t.sin())
-    }
-
-    /// A non-autonomous, nonlinear scalar problem in two components:
-    /// y1' = -2 t y1^2 (y1 = 1/(1+t^2)), y2' = cos(t) y2 (y2 = exp(sin t)).
-    pub fn nonlinear(t: f64, y: &Vector2<f64>) -> Vector2<f64> {
-        Vector2::new(-2.0 * t * y[0] * y[0], t.cos() * y[1])
-    }
-
-    pub fn nonlinear_exact(t: f64) -> Vector2<f64> {
-        Vector2::new(1.0 / (1.0 + t * t), t.sin().exp())
-    }
-
-    /// Observed order from errors at step sizes h and h/2.
-    pub fn order(e_h: f64, e_half: f64) -> f64 {
-        (e_h / e_half).log2()
-    }
-
-    /// Asserts that `error(h)` falls as `h^p`, within `slack`, from each of
-    /// the step sizes `hs` (each half the one before) to the next.
-    pub fn assert_order(error: impl Fn(f64) -> f64, hs: [f64; 3], p: f64, slack: f64, what: &str) {
-        let e = hs.map(error);
-        for observed in [order(e[0], e[1]), order(e[1], e[2])] {
-            assert!(
-                (observed - p).abs() < slack,
-                "{what} order {observed} (errors {e:?})"
-            );
-        }
-    }
-
-    /// Global error at t = 2 on the oscillator of fixed steps of size `h`,
-    /// each `step(t, y, f(t, y))` (no error control).
-    pub fn fixed_step_error(
-        h: f64,
-        mut step: impl FnMut(f64, &Vector2<f64>, &Vector2<f64>) -> Vector2<f64>,
-    ) -> f64 {
-        let (mut t, mut y) = (0.0, Vector2::new(1.0, 0.0));
-        for _ in 0..(2.0 / h).round() as usize {
-            y = step(t, &y, &oscillator(t, &y));
-            t += h;
-        }
-        (y - oscillator_exact(2.0)).amax()
-    }
-
-    /// For trial steps whose error estimate is not looked at.
-    pub const ANY_TOLERANCE: Tolerance = Tolerance {
-        rtol: 1.0,
-        atol: 1.0,
-    };
-
-    /// The largest error of the continuous extension `at(theta)` of the
-    /// step of `h` from `t0` against the exact solution `exact`, at nine
-    /// points inside the step.
-    pub fn error_inside_step(
-        at: impl Fn(f64) -> Vector2<f64>,
-        exact: fn(f64) -> Vector2<f64>,
-        t0: f64,
-        h: f64,
-    ) -> f64 {
-        (1..10)
-            .map(|i| {
-                let theta = i as f64 / 10.0;
-                (at(theta) - exact(t0 + theta * h)).amax()
-            })
-            .fold(0.0, f64::max)
-    }
-
-    /// One step of method `P` (prepared as `prepared`) of `h` from `t0` on
-    /// `exact`'s solution, and its continuous extension: both ends must be
-    /// the step's own (to rounding); gives the extension's
-    /// [`error_inside_step`].
-    pub fn extension_error<P: super::driver::Embedded<Vector2<f64>>>(
-        sys: &mut impl super::OdeSystem<Vector2<f64>>,
-        prepared: &P::Prepared,
-        exact: fn(f64) -> Vector2<f64>,
-        t0: f64,
-        h: f64,
-    ) -> f64 {
-        let y0 = exact(t0);
-        let f0 = sys.f(t0, &y0);
-        let step = super::driver::TrialStep::full(t0, &y0, &f0, h);
-        let trial = P::trial(sys, prepared, &ANY_TOLERANCE, step);
-        let dense = P::dense(&trial.stages, &y0, &trial.y, h);
-        assert_eq!(P::interpolate(&dense, 0.0), y0);
-        assert!((P::interpolate(&dense, 1.0) - trial.y).amax() < 1e-15);
-        error_inside_step(|theta| P::interpolate(&dense, theta), exact, t0, h)
-    }
-}
+pub(crate) mod test_problems;

@@ -84,7 +84,7 @@ impl<S: StateVector> Embedded<S> for Ros23 {
         })
     }
 
-    fn dense(k: &[S; 2], y0: &S, _y1: &S, h: f64) -> [S; 3] {
+    fn dense<O: OdeSystem<S>>(_: &mut O, _: f64, k: &[S; 2], y0: &S, _: &S, h: f64) -> [S; 3] {
         [*y0, k[0] * h, k[1] * h]
     }
 
