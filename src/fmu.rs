@@ -28,6 +28,15 @@ pub const DORMAND_PRINCE_45: i32 = 1;
 pub const RK4: i32 = 2;
 pub const ROSENBROCK_23: i32 = 3;
 pub const DOP853: i32 = 4;
+/// The default: the cheapest of the explicit pairs at the tolerance (see
+/// [`AUTOMATIC_DOP853_BELOW`]).
+pub const AUTOMATIC: i32 = 5;
+
+/// With `solver = Automatic`, tolerances below this take DOP853, the others
+/// Dormand-Prince 5(4): the cheaper at the accuracy they reach on the
+/// tutorial and on the closed loop with StateFeedback (measured by
+/// `cargo bench --bench work_precision`).
+pub const AUTOMATIC_DOP853_BELOW: f64 = 1e-9;
 
 /// DOP853's steps are held to this fraction of the tolerance: the same
 /// amplification as for Dormand-Prince (see [`LOCAL_TOLERANCE`]), measured
@@ -43,13 +52,20 @@ pub struct InvertedPendulum {
     pub x: State,
     /// Force on the cart, N.
     pub F: f64,
-    /// [`DORMAND_PRINCE_45`], [`RK4`], [`ROSENBROCK_23`] or [`DOP853`].
+    /// [`DORMAND_PRINCE_45`], [`RK4`], [`ROSENBROCK_23`], [`DOP853`] or
+    /// [`AUTOMATIC`].
     pub solver: i32,
     /// RK4's internal step, s.
     pub fixed_step: f64,
     /// Bound on |phi|, rad: a step that ends beyond it fails (the pendulum
     /// fell). The default, pi, is no bound.
     pub phi_max: f64,
+}
+
+/// DOP853 held to [`DOP853_LOCAL_TOLERANCE`] of `tolerance`.
+fn dop853(tolerance: f64) -> Solver<State> {
+    let local = tolerance * DOP853_LOCAL_TOLERANCE;
+    Solver::Dop853(Dop853::new(local, local))
 }
 
 const DEG: f64 = 180.0 / PI;
@@ -118,6 +134,11 @@ const SOLVER_TYPE: EnumerationType = EnumerationType {
             name: "DOP853",
             value: DOP853,
             description: "Hairer's DOP853, order 8 with a continuous extension of order 7, error-controlled by the tolerance: cheapest at tight tolerances",
+        },
+        EnumerationItem {
+            name: "Automatic",
+            value: AUTOMATIC,
+            description: "DormandPrince45 or DOP853, whichever is cheaper at the tolerance of fmi2SetupExperiment (DOP853 below 1e-9)",
         },
     ],
 };
@@ -280,7 +301,7 @@ impl FmuModel for InvertedPendulum {
         V::integer(
             Sv::enumeration("solver", "Solver", "the internal integrator")
                 .fixed_parameter()
-                .start_int(DORMAND_PRINCE_45),
+                .start_int(AUTOMATIC),
             |s| s.solver,
             Some(|s, v| s.solver = v),
         ),
@@ -316,7 +337,7 @@ impl FmuModel for InvertedPendulum {
             p: Parameters::default(),
             x: State::new(0.0, 0.0, PI, 0.0),
             F: 0.0,
-            solver: DORMAND_PRINCE_45,
+            solver: AUTOMATIC,
             fixed_step: 1e-3,
             phi_max: PI,
         }
@@ -340,7 +361,7 @@ impl FmuModel for InvertedPendulum {
         if !(self.fixed_step > 0.0 && self.fixed_step.is_finite()) {
             return Err(format!("fixedStep = {} must be > 0", self.fixed_step));
         }
-        if ![DORMAND_PRINCE_45, RK4, ROSENBROCK_23, DOP853].contains(&self.solver) {
+        if ![DORMAND_PRINCE_45, RK4, ROSENBROCK_23, DOP853, AUTOMATIC].contains(&self.solver) {
             return Err(format!("solver = {} is not an item of Solver", self.solver));
         }
         Ok(())
@@ -364,10 +385,8 @@ impl FmuModel for InvertedPendulum {
         match self.solver {
             RK4 => Solver::Rk4(Rk4::new(self.fixed_step)),
             ROSENBROCK_23 => Solver::Rosenbrock23(Rosenbrock23::new(tolerance, tolerance)),
-            DOP853 => {
-                let local = tolerance * DOP853_LOCAL_TOLERANCE;
-                Solver::Dop853(Dop853::new(local, local))
-            }
+            DOP853 => dop853(tolerance),
+            AUTOMATIC if tolerance < AUTOMATIC_DOP853_BELOW => dop853(tolerance),
             _ => {
                 let local = tolerance * LOCAL_TOLERANCE;
                 Solver::DormandPrince45(DormandPrince45::new(local, local))

@@ -107,11 +107,17 @@ def test_model_description_contract(model):
     }
     for name, val in starts.items():
         assert float(v[name].start) == val, f"{name} start {v[name].start}"
-    assert v["solver"].type == "Enumeration" and int(v["solver"].start) == 1
+    assert v["solver"].type == "Enumeration" and int(v["solver"].start) == 5
     solver_t = v["solver"].declaredType
     assert solver_t.name == "Solver"
     items = {int(i.value): i.name for i in solver_t.items}
-    assert items == {1: "DormandPrince45", 2: "RK4", 3: "Rosenbrock23"}
+    assert items == {
+        1: "DormandPrince45",
+        2: "RK4",
+        3: "Rosenbrock23",
+        4: "DOP853",
+        5: "Automatic",
+    }
     units = {"F": "N", "x": "m", "v": "m/s", "theta": "rad", "omega": "rad/s", "N": "N", "P": "N"}
     for name, u in units.items():
         unit = v[name].unit or getattr(v[name].declaredType, "unit", None)

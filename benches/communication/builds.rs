@@ -70,17 +70,24 @@ fn package(src: &Path, target: &Path, examples: &[&str]) -> Result<(), String> {
 /// The baseline's sources, unpacked from git once, with the counting
 /// program added.
 fn unpack_baseline(repo: &Path, src: &Path) -> Result<(), String> {
+    unpack(repo, COMMIT, src)?;
     let examples = src.join("examples");
+    std::fs::create_dir_all(&examples).map_err(io(&examples))?;
     let path = examples.join("rhs_count.rs");
+    std::fs::write(&path, include_str!("baseline_rhs_count.rs")).map_err(io(&path))
+}
+
+/// The sources of `commit`, unpacked from git into `src` once.
+fn unpack(repo: &Path, commit: &str, src: &Path) -> Result<(), String> {
     if src.join("Cargo.toml").exists() {
-        return std::fs::write(&path, include_str!("baseline_rhs_count.rs")).map_err(io(&path));
+        return Ok(());
     }
     std::fs::create_dir_all(src).map_err(io(src))?;
     let tar =
         run(Command::new("git")
             .arg("-C")
             .arg(repo)
-            .args(["archive", "--format=tar", COMMIT]))?;
+            .args(["archive", "--format=tar", commit]))?;
     let mut untar = Command::new("tar")
         .arg("-x")
         .arg("-C")
@@ -94,8 +101,7 @@ fn unpack_baseline(repo: &Path, src: &Path) -> Result<(), String> {
     if !untar.wait().map_err(|e| format!("tar: {e}"))?.success() {
         return Err("tar -x failed".into());
     }
-    std::fs::create_dir_all(&examples).map_err(io(&examples))?;
-    std::fs::write(&path, include_str!("baseline_rhs_count.rs")).map_err(io(&path))
+    Ok(())
 }
 
 /// The FMU `fmu` as an importer loads it: its Linux binary extracted to
@@ -141,6 +147,18 @@ pub fn current() -> Result<Build, String> {
     let target = bench_dir().join("current");
     package(Path::new(env!("CARGO_MANIFEST_DIR")), &target, &[])?;
     loaded("stepping across (this tree)", &target)
+}
+
+/// The FMUs of this repository's commit `commit` (unpacked from git and
+/// built once, into `target/bench/<commit>`), named `name` (for the
+/// work-precision benchmark).
+#[allow(dead_code)]
+pub fn at_commit(commit: &str, name: &'static str) -> Result<Build, String> {
+    let dir = bench_dir().join(commit);
+    let (src, target) = (dir.join("src"), dir.join("target"));
+    unpack(Path::new(env!("CARGO_MANIFEST_DIR")), commit, &src)?;
+    package(&src, &target, &[])?;
+    loaded(name, &target)
 }
 
 /// The baseline's FMUs and its counter of right-hand sides (built once;

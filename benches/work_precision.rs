@@ -1,0 +1,284 @@
+//! Work-precision of the integrators through the exported C API: for each
+//! `fmi2SetupExperiment` tolerance from 1e-4 to 1e-13 and each error-
+//! controlled explicit solver, the CPU time per 1 ms `fmi2DoStep` and the
+//! error reached on the tutorial, and the time per step of the closed loop
+//! with StateFeedback; beside them the landing Dormand-Prince 5(4) of
+//! [`builds::COMMIT`] (every step shortened to land on the 1 ms point) as
+//! the baseline, and, when built, the tree before DOP853 ([`TODAY`]). All
+//! variants interleaved in one run, best of [`ROUNDS`] rounds, this thread's
+//! CPU time, pinned to one CPU. Prints figures; asserts only that the runs
+//! succeed.
+//!
+//! Run: `taskset -c 1 cargo bench --bench work_precision` (add
+//! `-- --markdown` for the tables as markdown). The first run builds the
+//! FMUs of this tree and of the baseline commits (minutes).
+
+// Shared with the communication benchmark, which also counts the
+// baseline's right-hand sides.
+#[allow(dead_code)]
+#[path = "communication/builds.rs"]
+mod builds;
+
+use std::f64::consts::{PI, TAU};
+
+use fmu_test_support::bench::{best_of_interleaved, pin_to_one_cpu};
+use fmu_test_support::harness::{Fmu, LoadedFmu, fmi2Status};
+use fmu_test_support::reference;
+
+use builds::Build;
+
+const ROUNDS: usize = 9;
+/// s: the tutorial's communication step and stop time.
+const H: f64 = 1e-3;
+const STOP: f64 = 10.0;
+const STEPS: usize = 10_000;
+const TOLERANCES: [f64; 10] = [
+    1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13,
+];
+/// The `solver` items compared: Dormand-Prince 5(4) and DOP853.
+const SOLVERS: [(&str, i32); 2] = [("DormandPrince45", 1), ("DOP853", 4)];
+/// The tree before DOP853 (stepping across with Dormand-Prince 5(4)).
+const TODAY: &str = "7d73d3c";
+
+/// One variant: a build, and the tolerance and solver item it is set to
+/// (`None`: the FMU's default).
+#[derive(Clone, Copy)]
+struct Variant {
+    name: &'static str,
+    build: Build,
+    tolerance: Option<f64>,
+    solver: Option<i32>,
+}
+
+/// A Co-Simulation instance of `fmu`, initialized with `tolerance`, its
+/// `solver` set first.
+fn started(fmu: &'static LoadedFmu, tolerance: Option<f64>, solver: Option<i32>) -> Fmu {
+    let f = fmu.co_simulation("bench");
+    if let Some(s) = solver {
+        assert_eq!(f.set_integer(&[f.vr("solver")], &[s]), fmi2Status::fmi2OK);
+    }
+    f.init_with(tolerance, 0.0, Some(STOP));
+    f
+}
+
+/// The tutorial's pulse: 1000 N over the first millisecond.
+fn pulse(t: f64) -> f64 {
+    if t < 1e-3 - 1e-12 { 1000.0 } else { 0.0 }
+}
+
+/// 1 ms steps to 10 s with input `force(t)` set before each; `each(k, x,
+/// theta)` after step k.
+fn open_loop(f: &Fmu, force: impl Fn(f64) -> f64, mut each: impl FnMut(usize, [f64; 2])) {
+    let (vf, out) = ([f.vr("F")], [f.vr("x"), f.vr("theta")]);
+    let mut y = [0.0; 2];
+    for k in 0..STEPS {
+        let t = k as f64 * H;
+        f.set_real(&vf, &[force(t)]);
+        let status = f.do_step(t, H);
+        assert_eq!(
+            status,
+            fmi2Status::fmi2OK,
+            "step at {t} s: {:?}",
+            f.records()
+        );
+        f.get_real_into(&out, &mut y);
+        each(k, y);
+    }
+}
+
+/// The closed loop: the pendulum from theta = pi + 0.1 held by the
+/// controller, both stepped at 1 ms for 10 s.
+fn closed_loop(v: Variant) {
+    let p = v.build.pendulum.co_simulation("bench");
+    if let Some(s) = v.solver {
+        assert_eq!(p.set_integer(&[p.vr("solver")], &[s]), fmi2Status::fmi2OK);
+    }
+    p.set(&["theta"], &[PI + 0.1]);
+    p.init_with(v.tolerance, 0.0, Some(STOP));
+    let c = started(v.build.controller, None, None);
+    let measured = ["x", "v", "phi", "omega"];
+    let (from, to) = (measured.map(|n| p.vr(n)), measured.map(|n| c.vr(n)));
+    let (f_out, f_in) = ([c.vr("F")], [p.vr("F")]);
+    let (mut y, mut force) = ([0.0; 4], [0.0]);
+    for k in 0..STEPS {
+        let t = k as f64 * H;
+        p.get_real_into(&from, &mut y);
+        c.set_real(&to, &y);
+        assert_eq!(c.do_step(t, H), fmi2Status::fmi2OK);
+        c.get_real_into(&f_out, &mut force);
+        p.set_real(&f_in, &force);
+        assert_eq!(p.do_step(t, H), fmi2Status::fmi2OK, "{:?}", p.records());
+    }
+}
+
+/// Best CPU time per 1 ms step (ns) of each variant's `run`, interleaved.
+fn side_by_side(variants: &[Variant], run: impl Fn(Variant)) -> Vec<f64> {
+    let run = &run;
+    let mut boxed: Vec<Box<dyn FnMut() + '_>> = variants
+        .iter()
+        .map(|&v| Box::new(move || run(v)) as Box<dyn FnMut()>)
+        .collect();
+    let mut refs: Vec<&mut dyn FnMut()> = boxed.iter_mut().map(|v| &mut **v as _).collect();
+    best_of_interleaved(ROUNDS, &mut refs)
+        .into_iter()
+        .map(|s| s * 1e9 / STEPS as f64)
+        .collect()
+}
+
+/// The tutorial's max error in x and theta over every communication point.
+fn tutorial_error(v: Variant, reference: &[[f64; 4]]) -> f64 {
+    let f = started(v.build.pendulum, v.tolerance, v.solver);
+    let mut err: f64 = 0.0;
+    open_loop(&f, pulse, |k, y| {
+        let r = reference[k];
+        err = err.max((y[0] - r[0]).abs()).max((y[1] - r[2]).abs());
+    });
+    err
+}
+
+/// The machine's load averages (1, 5, 15 min), as uptime prints them.
+fn load() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|_| "?".into())
+}
+
+fn tolerance_name(t: Option<f64>) -> String {
+    t.map_or("default".into(), |t| format!("{t:.0e}"))
+}
+
+fn main() {
+    let markdown = std::env::args().any(|a| a == "--markdown");
+    let base = builds::Baseline::load().unwrap_or_else(|e| panic!("the baseline: {e}"));
+    let today = builds::at_commit(TODAY, "stepping across, DP5 (before DOP853)")
+        .map_err(|e| eprintln!("!! no build of {TODAY} ({e}): without it"))
+        .ok();
+    let new = builds::current().unwrap_or_else(|e| panic!("this tree's FMUs: {e}"));
+    let pinned = pin_to_one_cpu();
+    let reference = reference::pulse_response(STEPS, 100);
+    // The reference's own error: RK4's error at 5 us is 1/16 of that at
+    // 10 us, so their difference is 15/16 of the latter's.
+    let coarse = reference::pulse_response(STEPS, 50);
+    let reference_error = reference
+        .iter()
+        .zip(&coarse)
+        .map(|(a, b)| (a[0] - b[0]).abs().max((a[2] - b[2]).abs()))
+        .fold(0.0, f64::max)
+        / 15.0;
+
+    let baseline = Variant {
+        name: "landing DP5 (baseline)",
+        build: base.build,
+        tolerance: None,
+        solver: None,
+    };
+    let mut variants = vec![baseline];
+    variants.extend(today.map(|b| Variant {
+        name: "DP5 across, before DOP853",
+        build: b,
+        tolerance: None,
+        solver: None,
+    }));
+    variants.push(Variant {
+        name: "this tree, default solver",
+        build: new,
+        tolerance: None,
+        solver: None,
+    });
+    let fixed = variants.len();
+    for tol in TOLERANCES {
+        for (name, item) in SOLVERS {
+            variants.push(Variant {
+                name,
+                build: new,
+                tolerance: Some(tol),
+                solver: Some(item),
+            });
+        }
+    }
+
+    println!(
+        "Work-precision, CPU time per 1 ms fmi2DoStep through the exported C API, best of {ROUNDS} interleaved rounds of 10 s ({}; load {} before):",
+        pinned.map_or("not pinned".into(), |c| format!("pinned to CPU {c}")),
+        load()
+    );
+    let tutorial = side_by_side(&variants, |v| {
+        let f = started(v.build.pendulum, v.tolerance, v.solver);
+        open_loop(&f, pulse, |_, _| {});
+    });
+    let load_tutorial = load();
+    let closed = side_by_side(&variants, closed_loop);
+    let load_closed = load();
+    let sine = side_by_side(&variants[..fixed], |v| {
+        let f = started(v.build.pendulum, v.tolerance, v.solver);
+        open_loop(&f, |t| (TAU * t).sin(), |_, _| {});
+    });
+    let load_sine = load();
+    let errors: Vec<f64> = variants
+        .iter()
+        .map(|&v| tutorial_error(v, &reference))
+        .collect();
+
+    let (b_tut, b_closed, b_sine) = (tutorial[0], closed[0], sine[0]);
+    let cell = |ns: f64, base: f64| format!("{ns:.0} ns ({:.2}x)", ns / base);
+    println!(
+        "(the tutorial measured at load {load_tutorial}, the closed loop at {load_closed}, F = sin(2 pi t) at {load_sine}; the reference, RK4 at 10 us, is itself off by about {reference_error:.1e})"
+    );
+    if markdown {
+        println!();
+        println!(
+            "| variant | tolerance | tutorial, per step | its error | closed loop, per step | F = sin(2 pi t), per step |"
+        );
+        println!("|---|---|---:|---:|---:|---:|");
+    }
+    for (i, v) in variants.iter().enumerate() {
+        let sine_cell = sine.get(i).map_or("-".into(), |&s| cell(s, b_sine));
+        let row = [
+            v.name.to_string(),
+            tolerance_name(v.tolerance),
+            cell(tutorial[i], b_tut),
+            format!("{:.1e}", errors[i]),
+            cell(closed[i], b_closed),
+            sine_cell,
+        ];
+        if markdown {
+            println!("| {} |", row.join(" | "));
+        } else {
+            println!(
+                "  {:<28} {:>8} tutorial {:>16}  error {:>8}  closed loop {:>16}  sine {:>16}",
+                row[0], row[1], row[2], row[3], row[4], row[5]
+            );
+        }
+    }
+    // The cheapest at each accuracy: for each tolerance, the solver whose
+    // tutorial reached an error no larger for less time.
+    println!();
+    println!("Cheapest solver reaching at most the error of each row (tutorial; closed loop):");
+    for (i, v) in variants.iter().enumerate().skip(fixed) {
+        let reaching: Vec<usize> = (fixed..variants.len())
+            .filter(|&j| errors[j] <= errors[i])
+            .collect();
+        let best = |cost: &[f64]| {
+            reaching
+                .iter()
+                .copied()
+                .min_by(|&a, &b| cost[a].total_cmp(&cost[b]))
+                .map(|j| {
+                    format!(
+                        "{} at {}",
+                        variants[j].name,
+                        tolerance_name(variants[j].tolerance)
+                    )
+                })
+                .unwrap_or_default()
+        };
+        println!(
+            "  {} at {} (error {:.1e}): {}; {}",
+            v.name,
+            tolerance_name(v.tolerance),
+            errors[i],
+            best(&tutorial),
+            best(&closed)
+        );
+    }
+}
