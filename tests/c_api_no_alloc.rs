@@ -1,6 +1,6 @@
 //! The stepping loop (fmi2SetReal, fmi2DoStep, fmi2GetReal) does not touch
 //! the heap: a counting global allocator sees no allocation across 10,000
-//! communication steps, for either solver.
+//! communication steps, for each solver.
 //!
 //! Only allocations made on the measuring thread are counted: libtest's
 //! main thread allocates now and then (its first blocking receive on the
@@ -112,9 +112,9 @@ fn run(solver: &str) -> (usize, usize, [f64; 2]) {
 }
 
 #[test]
-fn stepping_does_not_allocate_with_either_solver() {
+fn stepping_does_not_allocate_with_any_solver() {
     COUNTED.set(true);
-    for solver in ["DormandPrince45", "RK4"] {
+    for solver in ["DormandPrince45", "RK4", "DOP853", "Automatic"] {
         let (before, after, [x, theta]) = run(solver);
         // The run did happen: after the pulse the cart has moved and the
         // pendulum has fallen (model.md: x grows, the pendulum revolves).

@@ -25,7 +25,7 @@ fn at_two_seconds(name: &str, solver: &str) -> Fmu {
 
 #[test]
 fn get_set_and_serialized_states_replay_bit_identically() {
-    for solver in ["DormandPrince45", "RK4"] {
+    for solver in ["DormandPrince45", "RK4", "DOP853"] {
         let f = at_two_seconds("first", solver);
         let mut s: fmi2FMUstate = ptr::null_mut();
         assert_eq!(f.get_state(&mut s), fmi2OK);
@@ -139,7 +139,7 @@ fn value_offset(blob: &[u8], vr_wanted: u32) -> usize {
 /// documented layout: the error-controlled methods' four numbers, a flag,
 /// the position (flag; time, the 4 states, flag, the 4 derivatives), the
 /// last step (flag; start, size, its extension: 5 vectors for
-/// Dormand-Prince, 3 for Rosenbrock); RK4's step and position.
+/// Dormand-Prince, 3 for Rosenbrock, 8 for DOP853); RK4's step and position.
 fn solver_memory_len(blob: &[u8], o: usize) -> usize {
     let flag = |at: usize| match blob[at] {
         0 => false,
@@ -151,6 +151,7 @@ fn solver_memory_len(blob: &[u8], o: usize) -> usize {
     let extension = match blob[o] {
         1 => 5,
         3 => 3,
+        4 => 8,
         2 => {
             p += 8;
             if flag(p) {
@@ -364,7 +365,7 @@ fn coarse_run(f: &Fmu, from: usize, n: usize) -> Vec<[u64; 4]> {
 
 #[test]
 fn solver_memory_is_part_of_the_state() {
-    for solver in ["DormandPrince45", "RK4"] {
+    for solver in ["DormandPrince45", "RK4", "DOP853"] {
         let f = pendulum("coarse");
         f.set_solver(solver);
         f.init_with(Some(1e-12), 0.0, None);

@@ -27,9 +27,15 @@ fn discard_messages(f: &Fmu) -> Vec<String> {
         .collect()
 }
 
-/// An instance at `AFTER_PULSE` with F = 0, initialized with `stop` as stopTime.
-fn free_motion(stop: Option<f64>) -> Fmu {
+/// The error-controlled explicit solvers, which step across communication
+/// points.
+const ACROSS: [&str; 2] = ["DormandPrince45", "DOP853"];
+
+/// An instance at `AFTER_PULSE` with F = 0 and `solver`, initialized with
+/// `stop` as stopTime.
+fn free_motion(solver: &str, stop: Option<f64>) -> Fmu {
     let f = pendulum("free");
+    f.set_solver(solver);
     let states: Vec<u32> = STATES.iter().map(|s| vr(s)).collect();
     assert_eq!(f.set_real(&states, &AFTER_PULSE), fmi2OK);
     assert_eq!(f.setup(None, 0.0, stop), fmi2OK);
@@ -40,8 +46,8 @@ fn free_motion(stop: Option<f64>) -> Fmu {
 
 /// x, v, theta, omega at t = 1 s, reached by steps of `h`, F set (to the
 /// same 0) before every step as a master does.
-fn at_one_second(h: f64, stop: Option<f64>) -> [f64; 4] {
-    let f = free_motion(stop);
+fn at_one_second(solver: &str, h: f64, stop: Option<f64>) -> [f64; 4] {
+    let f = free_motion(solver, stop);
     let n = (1.0 / h).round() as usize;
     for k in 0..n {
         assert_eq!(f.set_real(&[vr("F")], &[0.0]), fmi2OK);
@@ -53,28 +59,38 @@ fn at_one_second(h: f64, stop: Option<f64>) -> [f64; 4] {
 
 #[test]
 fn free_motion_does_not_depend_on_the_communication_grid() {
+    ACROSS.map(grid_independence);
+}
+
+fn grid_independence(solver: &str) {
     let grids = [1e-4, 1e-3, 1e-2, 1e-1];
     // With stopTime = 1 s the last natural step lands there: the same steps
     // whatever the grid, to the last bit.
-    let stopped: Vec<_> = grids.iter().map(|&h| at_one_second(h, Some(1.0))).collect();
+    let stopped: Vec<_> = grids
+        .iter()
+        .map(|&h| at_one_second(solver, h, Some(1.0)))
+        .collect();
     for (h, r) in grids.iter().zip(&stopped) {
         assert_eq!(
             r.map(f64::to_bits),
             stopped[0].map(f64::to_bits),
-            "h = {h}: {r:?} vs {:?}",
+            "{solver}, h = {h}: {r:?} vs {:?}",
             stopped[0]
         );
     }
     // Without one, the point 1 s is read off the continuous extension of
     // the same natural steps (the grids reach it as k h, within rounding
     // of 1).
-    let across: Vec<_> = grids.iter().map(|&h| at_one_second(h, None)).collect();
+    let across: Vec<_> = grids
+        .iter()
+        .map(|&h| at_one_second(solver, h, None))
+        .collect();
     for (h, r) in grids.iter().zip(&across) {
         for i in 0..4 {
             let d = (r[i] - across[0][i]).abs();
             assert!(
                 d <= 1e-13 * across[0][i].abs().max(1.0),
-                "h = {h}, state {i}: {} vs {} (grid 1e-4)",
+                "{solver}, h = {h}, state {i}: {} vs {} (grid 1e-4)",
                 r[i],
                 across[0][i]
             );
@@ -98,8 +114,12 @@ fn run(f: &Fmu, k0: usize, h: f64, n: usize) -> Vec<[u64; 5]> {
 
 #[test]
 fn fmu_states_carry_the_look_ahead_and_replay_bit_for_bit() {
+    ACROSS.map(look_ahead_replays);
+}
+
+fn look_ahead_replays(solver: &str) {
     let h = 1e-3;
-    let f = free_motion(None);
+    let f = free_motion(solver, None);
     run(&f, 0, h, 7); // the integrator now stands past t = 7 ms
     let mut state: fmi2FMUstate = ptr::null_mut();
     assert_eq!(f.get_state(&mut state), fmi2OK);
@@ -110,12 +130,13 @@ fn fmu_states_carry_the_look_ahead_and_replay_bit_for_bit() {
     assert_eq!(run(&f, 7, h, 400), first);
     // ... and, serialized, in a fresh one.
     let g = pendulum("fresh");
+    g.set_solver(solver);
     let mut restored: fmi2FMUstate = ptr::null_mut();
     assert_eq!(g.deserialize(&bytes, &mut restored), fmi2OK);
     assert_eq!(g.set_state(restored), fmi2OK);
     assert_eq!(run(&g, 7, h, 400), first);
     // Against an uninterrupted run: the same bits.
-    let plain = free_motion(None);
+    let plain = free_motion(solver, None);
     assert_eq!(run(&plain, 0, h, 407)[7..], first[..]);
     assert_eq!(f.free_state(&mut state), fmi2OK);
     assert_eq!(g.free_state(&mut restored), fmi2OK);
@@ -130,16 +151,44 @@ fn fnv1a(bytes: &[u8]) -> u64 {
     h
 }
 
-#[test]
-fn a_state_of_the_older_format_is_refused_with_a_message() {
-    let f = free_motion(None);
-    run(&f, 0, 1e-3, 3);
-    let mut bytes = f.serialize_now();
-    // Version 1, with a checksum that fits: only the version is wrong.
-    bytes[8..10].copy_from_slice(&1u16.to_le_bytes());
+/// `bytes` relabelled as format `version`, with a checksum that fits.
+fn relabelled(mut bytes: Vec<u8>, version: u16) -> Vec<u8> {
+    bytes[8..10].copy_from_slice(&version.to_le_bytes());
     let n = bytes.len() - 8;
     let sum = fnv1a(&bytes[..n]);
     bytes[n..].copy_from_slice(&sum.to_le_bytes());
+    bytes
+}
+
+/// Version 2 is version 3 without DOP853: a state written before DOP853
+/// (which this one, of Dormand-Prince, is byte for byte but the version)
+/// restores and replays.
+#[test]
+fn a_state_of_format_version_2_is_read() {
+    let f = free_motion("DormandPrince45", None);
+    run(&f, 0, 1e-3, 3);
+    let bytes = relabelled(f.serialize_now(), 2);
+    let first = run(&f, 3, 1e-3, 50);
+    let g = pendulum("v2");
+    g.set_solver("DormandPrince45");
+    let mut state: fmi2FMUstate = ptr::null_mut();
+    assert_eq!(
+        g.deserialize(&bytes, &mut state),
+        fmi2OK,
+        "{:?}",
+        g.errors()
+    );
+    assert_eq!(g.set_state(state), fmi2OK);
+    assert_eq!(run(&g, 3, 1e-3, 50), first);
+    assert_eq!(g.free_state(&mut state), fmi2OK);
+}
+
+#[test]
+fn a_state_of_the_older_format_is_refused_with_a_message() {
+    let f = free_motion("DormandPrince45", None);
+    run(&f, 0, 1e-3, 3);
+    // Version 1, with a checksum that fits: only the version is wrong.
+    let bytes = relabelled(f.serialize_now(), 1);
     f.clear_log();
     let mut state: fmi2FMUstate = ptr::null_mut();
     assert_eq!(f.deserialize(&bytes, &mut state), fmi2Error);
@@ -155,8 +204,9 @@ fn a_state_of_the_older_format_is_refused_with_a_message() {
 
 /// Falls from slightly off upright past phiMax = 0.5 with steps of `h`:
 /// the status of the failing step, the last successful time, |phi| there.
-fn fall(h: f64) -> (fmi2Status, f64, f64) {
+fn fall(solver: &str, h: f64) -> (fmi2Status, f64, f64) {
     let f = pendulum("fall");
+    f.set_solver(solver);
     assert_eq!(f.set_real(&[vr("phiMax")], &[0.5]), fmi2OK);
     assert_eq!(f.set_real(&[vr("theta")], &[PI + 0.05]), fmi2OK);
     f.init();
@@ -174,8 +224,12 @@ fn fall(h: f64) -> (fmi2Status, f64, f64) {
 
 #[test]
 fn the_bound_is_located_inside_the_step_whatever_the_grid() {
-    let (s1, t1, phi1) = fall(1e-3);
-    let (s2, t2, phi2) = fall(0.1);
+    ACROSS.map(bound_located);
+}
+
+fn bound_located(solver: &str) {
+    let (s1, t1, phi1) = fall(solver, 1e-3);
+    let (s2, t2, phi2) = fall(solver, 0.1);
     assert_eq!((s1, s2), (fmi2Discard, fmi2Discard));
     // Where the extension reaches |phi| = phiMax: the same instant for
     // both grids, not the end of a step.
