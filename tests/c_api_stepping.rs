@@ -59,7 +59,7 @@ fn at_one_second(solver: &str, h: f64, stop: Option<f64>) -> [f64; 4] {
 
 #[test]
 fn free_motion_does_not_depend_on_the_communication_grid() {
-    ACROSS.map(grid_independence);
+    ACROSS.into_iter().for_each(grid_independence);
 }
 
 fn grid_independence(solver: &str) {
@@ -114,7 +114,7 @@ fn run(f: &Fmu, k0: usize, h: f64, n: usize) -> Vec<[u64; 5]> {
 
 #[test]
 fn fmu_states_carry_the_look_ahead_and_replay_bit_for_bit() {
-    ACROSS.map(look_ahead_replays);
+    ACROSS.into_iter().for_each(look_ahead_replays);
 }
 
 fn look_ahead_replays(solver: &str) {
@@ -224,7 +224,7 @@ fn fall(solver: &str, h: f64) -> (fmi2Status, f64, f64) {
 
 #[test]
 fn the_bound_is_located_inside_the_step_whatever_the_grid() {
-    ACROSS.map(bound_located);
+    ACROSS.into_iter().for_each(bound_located);
 }
 
 fn bound_located(solver: &str) {
