@@ -14,7 +14,7 @@
 //! FMUs of this tree and of the baseline commits (minutes).
 
 // Shared with the communication benchmark, which also counts the
-// baseline's right-hand sides.
+// baseline's right-hand sides (`Baseline`).
 #[allow(dead_code)]
 #[path = "communication/builds.rs"]
 mod builds;
@@ -149,7 +149,8 @@ fn tolerance_name(t: Option<f64>) -> String {
 
 fn main() {
     let markdown = std::env::args().any(|a| a == "--markdown");
-    let base = builds::Baseline::load().unwrap_or_else(|e| panic!("the baseline: {e}"));
+    let base = builds::at_commit(builds::COMMIT, "landing DP5 (baseline)")
+        .unwrap_or_else(|e| panic!("the baseline {}: {e}", builds::COMMIT));
     let today = builds::at_commit(TODAY, "stepping across, DP5 (before DOP853)")
         .map_err(|e| eprintln!("!! no build of {TODAY} ({e}): without it"))
         .ok();
@@ -167,8 +168,8 @@ fn main() {
         / 15.0;
 
     let baseline = Variant {
-        name: "landing DP5 (baseline)",
-        build: base.build,
+        name: base.name,
+        build: base,
         tolerance: None,
         solver: None,
     };

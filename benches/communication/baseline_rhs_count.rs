@@ -9,7 +9,8 @@
 //! Prints `rhs <count> x <bits> theta <bits>`: the benchmark checks the bits
 //! against the FMU's own run, so that the count is of the FMU's work.
 
-use fmu_runtime::{Access, FmuModel};
+// The runtime crate as that commit names it.
+use fmi2_runtime::{Access, FmuModel};
 use inverted_pendulum::fmu::InvertedPendulum as M;
 
 fn set(model: &mut M, name: &str, value: f64) {
