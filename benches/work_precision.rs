@@ -67,23 +67,25 @@ fn pulse(t: f64) -> f64 {
 }
 
 /// 1 ms steps to 10 s with input `force(t)` set before each; `each(k, x,
-/// theta)` after step k.
-fn open_loop(f: &Fmu, force: impl Fn(f64) -> f64, mut each: impl FnMut(usize, [f64; 2])) {
+/// theta)` after step k. `Err` names the first step that was not fmi2OK.
+fn open_loop(
+    f: &Fmu,
+    force: impl Fn(f64) -> f64,
+    mut each: impl FnMut(usize, [f64; 2]),
+) -> Result<(), String> {
     let (vf, out) = ([f.vr("F")], [f.vr("x"), f.vr("theta")]);
     let mut y = [0.0; 2];
     for k in 0..STEPS {
         let t = k as f64 * H;
         f.set_real(&vf, &[force(t)]);
         let status = f.do_step(t, H);
-        assert_eq!(
-            status,
-            fmi2Status::fmi2OK,
-            "step at {t} s: {:?}",
-            f.records()
-        );
+        if status != fmi2Status::fmi2OK {
+            return Err(format!("{status:?} at {t} s"));
+        }
         f.get_real_into(&out, &mut y);
         each(k, y);
     }
+    Ok(())
 }
 
 /// The closed loop: the pendulum from theta = pi + 0.1 held by the
@@ -125,15 +127,16 @@ fn side_by_side(variants: &[Variant], run: impl Fn(Variant)) -> Vec<f64> {
         .collect()
 }
 
-/// The tutorial's max error in x and theta over every communication point.
-fn tutorial_error(v: Variant, reference: &[[f64; 4]]) -> f64 {
+/// The tutorial's max error in x and theta over every communication point,
+/// or how the run failed.
+fn tutorial_error(v: Variant, reference: &[[f64; 4]]) -> Result<f64, String> {
     let f = started(v.build.pendulum, v.tolerance, v.solver);
     let mut err: f64 = 0.0;
     open_loop(&f, pulse, |k, y| {
         let r = reference[k];
         err = err.max((y[0] - r[0]).abs()).max((y[1] - r[2]).abs());
-    });
-    err
+    })?;
+    Ok(err)
 }
 
 /// The machine's load averages (1, 5, 15 min), as uptime prints them.
@@ -198,6 +201,24 @@ fn main() {
         }
     }
 
+    // The runs that fail (a tolerance below what rounding allows) are
+    // reported, not timed.
+    let mut failed = vec![];
+    let mut errors = vec![];
+    variants.retain(|&v| match tutorial_error(v, &reference) {
+        Ok(e) => {
+            errors.push(e);
+            true
+        }
+        Err(why) => {
+            failed.push(format!(
+                "{} at {}: {why}",
+                v.name,
+                tolerance_name(v.tolerance)
+            ));
+            false
+        }
+    });
     println!(
         "Work-precision, CPU time per 1 ms fmi2DoStep through the exported C API, best of {ROUNDS} interleaved rounds of 10 s ({}; load {} before):",
         pinned.map_or("not pinned".into(), |c| format!("pinned to CPU {c}")),
@@ -205,20 +226,16 @@ fn main() {
     );
     let tutorial = side_by_side(&variants, |v| {
         let f = started(v.build.pendulum, v.tolerance, v.solver);
-        open_loop(&f, pulse, |_, _| {});
+        open_loop(&f, pulse, |_, _| {}).expect("as before");
     });
     let load_tutorial = load();
     let closed = side_by_side(&variants, closed_loop);
     let load_closed = load();
     let sine = side_by_side(&variants[..fixed], |v| {
         let f = started(v.build.pendulum, v.tolerance, v.solver);
-        open_loop(&f, |t| (TAU * t).sin(), |_, _| {});
+        open_loop(&f, |t| (TAU * t).sin(), |_, _| {}).expect("the sine input");
     });
     let load_sine = load();
-    let errors: Vec<f64> = variants
-        .iter()
-        .map(|&v| tutorial_error(v, &reference))
-        .collect();
 
     let (b_tut, b_closed, b_sine) = (tutorial[0], closed[0], sine[0]);
     let cell = |ns: f64, base: f64| format!("{ns:.0} ns ({:.2}x)", ns / base);
@@ -250,6 +267,9 @@ fn main() {
                 row[0], row[1], row[2], row[3], row[4], row[5]
             );
         }
+    }
+    for why in &failed {
+        println!("  failed: {why}");
     }
     // The cheapest at each accuracy: for each tolerance, the solver whose
     // tutorial reached an error no larger for less time.
