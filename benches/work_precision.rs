@@ -21,9 +21,11 @@ mod builds;
 
 use std::f64::consts::{PI, TAU};
 
+use fmu_runtime::solver::{Dop853, Ode, Solver};
 use fmu_test_support::bench::{best_of_interleaved, pin_to_one_cpu};
 use fmu_test_support::harness::{Fmu, LoadedFmu, fmi2Status};
 use fmu_test_support::reference;
+use nalgebra::Vector4;
 
 use builds::Build;
 
@@ -139,6 +141,31 @@ fn tutorial_error(v: Variant, reference: &[[f64; 4]]) -> Result<f64, String> {
     Ok(err)
 }
 
+/// The tutorial's states after each 1 ms step: DOP853 at tolerance 1e-14
+/// landing on every point, on test-support's right-hand side (written apart
+/// from the FMU's), the force held over each step as the FMU sees it.
+fn tight_reference() -> Vec<[f64; 4]> {
+    let mut solver = Solver::Dop853(Dop853::new(1e-14, 1e-14));
+    let (mut t, mut y) = (0.0, Vector4::new(0.0, 0.0, PI, 0.0));
+    (0..STEPS)
+        .map(|k| {
+            let force = pulse(k as f64 * H);
+            let mut rhs = Ode(|_t: f64, s: &Vector4<f64>| {
+                let d = reference::rhs(&reference::TUTORIAL, [s[0], s[1], s[2], s[3]], force);
+                Vector4::new(d[0], d[1], d[2], d[3])
+            });
+            // A new force: the integrator starts afresh from the point.
+            solver.invalidate();
+            let t_end = (k + 1) as f64 * H;
+            solver
+                .advance(&mut rhs, &mut t, &mut y, t_end)
+                .expect("the reference run");
+            t = t_end;
+            [y[0], y[1], y[2], y[3]]
+        })
+        .collect()
+}
+
 /// The machine's load averages (1, 5, 15 min), as uptime prints them.
 fn load() -> String {
     std::fs::read_to_string("/proc/loadavg")
@@ -159,16 +186,15 @@ fn main() {
         .ok();
     let new = builds::current().unwrap_or_else(|e| panic!("this tree's FMUs: {e}"));
     let pinned = pin_to_one_cpu();
-    let reference = reference::pulse_response(STEPS, 100);
-    // The reference's own error: RK4's error at 5 us is 1/16 of that at
-    // 10 us, so their difference is 15/16 of the latter's.
-    let coarse = reference::pulse_response(STEPS, 50);
+    let reference = tight_reference();
+    // Beside it test-support's RK4 at 10 us (whose rounding, a million
+    // steps amplified by the unstable pendulum, is what it differs by).
+    let rk4 = reference::pulse_response(STEPS, 100);
     let reference_error = reference
         .iter()
-        .zip(&coarse)
+        .zip(&rk4)
         .map(|(a, b)| (a[0] - b[0]).abs().max((a[2] - b[2]).abs()))
-        .fold(0.0, f64::max)
-        / 15.0;
+        .fold(0.0, f64::max);
 
     let baseline = Variant {
         name: base.name,
@@ -240,7 +266,7 @@ fn main() {
     let (b_tut, b_closed, b_sine) = (tutorial[0], closed[0], sine[0]);
     let cell = |ns: f64, base: f64| format!("{ns:.0} ns ({:.2}x)", ns / base);
     println!(
-        "(the tutorial measured at load {load_tutorial}, the closed loop at {load_closed}, F = sin(2 pi t) at {load_sine}; the reference, RK4 at 10 us, is itself off by about {reference_error:.1e})"
+        "(the tutorial measured at load {load_tutorial}, the closed loop at {load_closed}, F = sin(2 pi t) at {load_sine}; errors against DOP853 at 1e-14 landing at every point, which differs from RK4 at 10 us by {reference_error:.1e})"
     );
     if markdown {
         println!();

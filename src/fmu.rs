@@ -33,15 +33,19 @@ pub const DOP853: i32 = 4;
 pub const AUTOMATIC: i32 = 5;
 
 /// With `solver = Automatic`, tolerances below this take DOP853, the others
-/// Dormand-Prince 5(4): the cheaper at the accuracy they reach on the
-/// tutorial and on the closed loop with StateFeedback (measured by
-/// `cargo bench --bench work_precision`).
-pub const AUTOMATIC_DOP853_BELOW: f64 = 1e-9;
+/// Dormand-Prince 5(4). Measured (`cargo bench --bench work_precision`):
+/// below it Dormand-Prince stepping across costs the tutorial more than the
+/// landing scheme did and DOP853 two to three times less; from it up
+/// Dormand-Prince is the cheaper in the closed loop with StateFeedback
+/// (which lands every 1 ms: one step either way, 6 stages against 12), and
+/// the default must not make that loop slower.
+pub const AUTOMATIC_DOP853_BELOW: f64 = 1e-11;
 
-/// DOP853's steps are held to this fraction of the tolerance: the same
-/// amplification as for Dormand-Prince (see [`LOCAL_TOLERANCE`]), measured
-/// on the tutorial by `cargo bench --bench work_precision`.
-pub const DOP853_LOCAL_TOLERANCE: f64 = 1.0 / 300.0;
+/// DOP853's steps are held to this fraction of the tolerance, so that the
+/// tutorial stays within the tolerance's promise (about what Dormand-Prince
+/// reaches there, see [`LOCAL_TOLERANCE`]; measured by `cargo bench --bench
+/// work_precision`).
+pub const DOP853_LOCAL_TOLERANCE: f64 = 1.0 / 100.0;
 
 /// The model as the FMU sees it: parameters, input, states, solver options.
 #[allow(non_snake_case)]
@@ -138,7 +142,7 @@ const SOLVER_TYPE: EnumerationType = EnumerationType {
         EnumerationItem {
             name: "Automatic",
             value: AUTOMATIC,
-            description: "DormandPrince45 or DOP853, whichever is cheaper at the tolerance of fmi2SetupExperiment (DOP853 below 1e-9)",
+            description: "DormandPrince45 or DOP853, whichever is cheaper at the tolerance of fmi2SetupExperiment (DOP853 below 1e-11)",
         },
     ],
 };
