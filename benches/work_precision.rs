@@ -10,7 +10,8 @@
 //! succeed.
 //!
 //! Run: `taskset -c 1 cargo bench --bench work_precision` (add
-//! `-- --markdown` for the tables as markdown). The first run builds the
+//! `-- --markdown` for the tables as markdown, `-- --defaults-only` for the
+//! three default variants alone). The first run builds the
 //! FMUs of this tree and of the baseline commits (minutes).
 
 // Shared with the communication benchmark, which also counts the
@@ -179,6 +180,9 @@ fn tolerance_name(t: Option<f64>) -> String {
 
 fn main() {
     let markdown = std::env::args().any(|a| a == "--markdown");
+    // Only the defaults (the baseline, the tree before DOP853, this tree):
+    // the comparison of today's and this tree's defaults, quickly.
+    let defaults_only = std::env::args().any(|a| a == "--defaults-only");
     let base = builds::at_commit(builds::COMMIT, "landing DP5 (baseline)")
         .unwrap_or_else(|e| panic!("the baseline {}: {e}", builds::COMMIT));
     let today = builds::at_commit(TODAY, "stepping across, DP5 (before DOP853)")
@@ -216,7 +220,7 @@ fn main() {
         solver: None,
     });
     let fixed = variants.len();
-    for tol in TOLERANCES {
+    for tol in TOLERANCES.iter().copied().filter(|_| !defaults_only) {
         for (name, item) in SOLVERS {
             variants.push(Variant {
                 name,
