@@ -252,7 +252,7 @@ fn bad_values_are_refused() {
     ];
     #[rustfmt::skip]
     let rows: [Row; 7] = [
-        ("solver 4", AT_INIT, Some("solver"), ("fmi2SetInteger", |f| f.set_integer(&[vr("solver")], &[4]))),
+        ("solver 6", AT_INIT, Some("solver"), ("fmi2SetInteger", |f| f.set_integer(&[vr("solver")], &[6]))),
         ("solver 0", AT_INIT, Some("solver"), ("fmi2SetInteger", |f| f.set_integer(&[vr("solver")], &[0]))),
         ("[solver ok, solver -1]", AT_INIT, Some("solver"), ("fmi2SetInteger", |f| {
             f.set_integer(&[vr("solver"); 2], &[solver_value("RK4"), -1])
