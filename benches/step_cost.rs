@@ -30,6 +30,8 @@ fn after_pulse() -> State {
 struct Method {
     name: &'static str,
     stages: usize,
+    /// The fraction of the tolerance its steps are held to.
+    local: f64,
     solver: fn() -> Solver<State>,
 }
 
@@ -37,6 +39,7 @@ const METHODS: [Method; 2] = [
     Method {
         name: "Dormand-Prince 5(4)",
         stages: 6,
+        local: LOCAL_TOLERANCE,
         solver: || {
             let local = TOLERANCE * LOCAL_TOLERANCE;
             Solver::DormandPrince45(DormandPrince45::new(local, local))
@@ -45,6 +48,7 @@ const METHODS: [Method; 2] = [
     Method {
         name: "DOP853",
         stages: 12,
+        local: DOP853_LOCAL_TOLERANCE,
         solver: || {
             let local = TOLERANCE * DOP853_LOCAL_TOLERANCE;
             Solver::Dop853(Dop853::new(local, local))
@@ -80,9 +84,10 @@ fn main() {
         // HINIT's two right-hand sides at the start, then `stages` per step.
         let steps = (states.len() - 2) / m.stages;
         println!(
-            "{}, 10 s of free motion at tolerance {TOLERANCE:e} x {LOCAL_TOLERANCE:.4}: \
+            "{}, 10 s of free motion at tolerance {TOLERANCE:e} x {:.4}: \
              {steps} steps (accepted and rejected), {} right-hand sides",
             m.name,
+            m.local,
             states.len()
         );
         let mut integrate = || {
