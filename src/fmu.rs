@@ -9,7 +9,7 @@ use fmu_model_description::{
     ScalarVariable as Sv, UnitDefinition, si,
 };
 
-use fmu_runtime::solver::{DormandPrince45, Rk4, Rosenbrock23, Solver};
+use fmu_runtime::solver::{Dop853, DormandPrince45, Rk4, Rosenbrock23, Solver};
 use fmu_runtime::{FmuModel, LOG_CATEGORIES, Variable};
 
 use crate::pendulum::{self, Parameters, State};
@@ -27,6 +27,25 @@ pub const LOCAL_TOLERANCE: f64 = 1.0 / 300.0;
 pub const DORMAND_PRINCE_45: i32 = 1;
 pub const RK4: i32 = 2;
 pub const ROSENBROCK_23: i32 = 3;
+pub const DOP853: i32 = 4;
+/// The default: the cheapest of the explicit pairs at the tolerance (see
+/// [`AUTOMATIC_DOP853_BELOW`]).
+pub const AUTOMATIC: i32 = 5;
+
+/// With `solver = Automatic`, tolerances below this take DOP853, the others
+/// Dormand-Prince 5(4). Measured (`cargo bench --bench work_precision`):
+/// below it Dormand-Prince stepping across costs the tutorial more than the
+/// landing scheme did and DOP853 two to three times less; from it up
+/// Dormand-Prince is the cheaper in the closed loop with StateFeedback
+/// (which lands every 1 ms: one step either way, 6 stages against 12), and
+/// the default must not make that loop slower.
+pub const AUTOMATIC_DOP853_BELOW: f64 = 1e-11;
+
+/// DOP853's steps are held to this fraction of the tolerance, so that the
+/// tutorial stays within the tolerance's promise (about what Dormand-Prince
+/// reaches there, see [`LOCAL_TOLERANCE`]; measured by `cargo bench --bench
+/// work_precision`).
+pub const DOP853_LOCAL_TOLERANCE: f64 = 1.0 / 100.0;
 
 /// The model as the FMU sees it: parameters, input, states, solver options.
 #[allow(non_snake_case)]
@@ -37,13 +56,20 @@ pub struct InvertedPendulum {
     pub x: State,
     /// Force on the cart, N.
     pub F: f64,
-    /// [`DORMAND_PRINCE_45`], [`RK4`] or [`ROSENBROCK_23`].
+    /// [`DORMAND_PRINCE_45`], [`RK4`], [`ROSENBROCK_23`], [`DOP853`] or
+    /// [`AUTOMATIC`].
     pub solver: i32,
     /// RK4's internal step, s.
     pub fixed_step: f64,
     /// Bound on |phi|, rad: a step that ends beyond it fails (the pendulum
     /// fell). The default, pi, is no bound.
     pub phi_max: f64,
+}
+
+/// DOP853 held to [`DOP853_LOCAL_TOLERANCE`] of `tolerance`.
+fn dop853(tolerance: f64) -> Solver<State> {
+    let local = tolerance * DOP853_LOCAL_TOLERANCE;
+    Solver::Dop853(Dop853::new(local, local))
 }
 
 const DEG: f64 = 180.0 / PI;
@@ -107,6 +133,16 @@ const SOLVER_TYPE: EnumerationType = EnumerationType {
             name: "Rosenbrock23",
             value: ROSENBROCK_23,
             description: "L-stable Rosenbrock 2(3) with the analytic Jacobian, error-controlled by the tolerance: for stiff settings (large friction b, tiny inertia)",
+        },
+        EnumerationItem {
+            name: "DOP853",
+            value: DOP853,
+            description: "Hairer's DOP853, order 8 with a continuous extension of order 7, error-controlled by the tolerance: cheapest at tight tolerances",
+        },
+        EnumerationItem {
+            name: "Automatic",
+            value: AUTOMATIC,
+            description: "DormandPrince45 or DOP853, whichever is cheaper at the tolerance of fmi2SetupExperiment (DOP853 below 1e-11)",
         },
     ],
 };
@@ -269,7 +305,7 @@ impl FmuModel for InvertedPendulum {
         V::integer(
             Sv::enumeration("solver", "Solver", "the internal integrator")
                 .fixed_parameter()
-                .start_int(DORMAND_PRINCE_45),
+                .start_int(AUTOMATIC),
             |s| s.solver,
             Some(|s, v| s.solver = v),
         ),
@@ -305,7 +341,7 @@ impl FmuModel for InvertedPendulum {
             p: Parameters::default(),
             x: State::new(0.0, 0.0, PI, 0.0),
             F: 0.0,
-            solver: DORMAND_PRINCE_45,
+            solver: AUTOMATIC,
             fixed_step: 1e-3,
             phi_max: PI,
         }
@@ -329,7 +365,7 @@ impl FmuModel for InvertedPendulum {
         if !(self.fixed_step > 0.0 && self.fixed_step.is_finite()) {
             return Err(format!("fixedStep = {} must be > 0", self.fixed_step));
         }
-        if ![DORMAND_PRINCE_45, RK4, ROSENBROCK_23].contains(&self.solver) {
+        if ![DORMAND_PRINCE_45, RK4, ROSENBROCK_23, DOP853, AUTOMATIC].contains(&self.solver) {
             return Err(format!("solver = {} is not an item of Solver", self.solver));
         }
         Ok(())
@@ -353,6 +389,8 @@ impl FmuModel for InvertedPendulum {
         match self.solver {
             RK4 => Solver::Rk4(Rk4::new(self.fixed_step)),
             ROSENBROCK_23 => Solver::Rosenbrock23(Rosenbrock23::new(tolerance, tolerance)),
+            DOP853 => dop853(tolerance),
+            AUTOMATIC if tolerance < AUTOMATIC_DOP853_BELOW => dop853(tolerance),
             _ => {
                 let local = tolerance * LOCAL_TOLERANCE;
                 Solver::DormandPrince45(DormandPrince45::new(local, local))
