@@ -49,6 +49,12 @@ SECTIONS = (
         cargo=True,
     ),
     Section(
+        "work_precision",
+        "Work and precision of every solver (C API)",
+        ("taskset", "-c", "1", "cargo", "bench", "--bench", "work_precision", "--", "--markdown"),
+        cargo=True,
+    ),
+    Section(
         "step_cost",
         "Cost of the bare step",
         ("cargo", "bench", "--bench", "step_cost"),
