@@ -4,19 +4,13 @@
 
 use std::fmt::Write;
 
-use fmu_model_description::{Causality, DefaultExperiment, Type};
+use fmu_describe::page::{self, escape};
+use fmu_model_description::{Causality, DefaultExperiment};
 use fmu_runtime::solver::{DormandPrince45, Ode, Solver};
 use fmu_runtime::{FmuModel, scalar_variables};
 
 use crate::fmu::InvertedPendulum;
 use crate::pendulum::{self, Parameters, State};
-
-pub(crate) fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
 
 /// The tutorial's experiment: 1000 N for 1 ms, 10 s, from upright at rest;
 /// samples `(t, x, theta)` every 10 ms.
@@ -138,29 +132,14 @@ fn impulse_response(j: f64, duration: f64) -> (Trace, Trace) {
 pub fn html() -> String {
     let info = InvertedPendulum::INFO;
     [
-        page_head(info.model_name, info.description),
+        page::head(info.model_name, info.description),
         model_section(),
         INTERFACES_SECTION.to_owned(),
         solver_section(&info.default_experiment),
         response_sections(),
-        variables_section(),
+        page::variables::<InvertedPendulum>(),
     ]
     .concat()
-}
-
-/// The document's head, title and one-line description.
-fn page_head(name: &str, description: &str) -> String {
-    format!(
-        r#"<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>{name}</title>
-<style>body{{font-family:sans-serif;max-width:900px;margin:2em auto}}table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:2px 6px;font-size:13px}}</style>
-</head><body>
-<h1>{name}</h1>
-<p>{description}.</p>
-"#,
-        name = escape(name),
-        description = escape(description),
-    )
 }
 
 /// What the model is: the cart, the pendulum and their equations.
@@ -244,42 +223,6 @@ for a small impulse.</p>
             ]
         ),
     )
-}
-
-/// The table of variables, and the end of the document.
-fn variables_section() -> String {
-    format!(
-        r#"<h2>Variables</h2>
-<table><tr><th>name</th><th>value reference</th><th>causality</th><th>variability</th><th>start</th><th>unit</th><th>description</th></tr>
-{rows}</table>
-</body></html>
-"#,
-        rows = variable_rows(),
-    )
-}
-
-/// One table row per variable, by value reference.
-fn variable_rows() -> String {
-    let mut rows = String::new();
-    for (vr, v) in scalar_variables::<InvertedPendulum>().iter().enumerate() {
-        let (unit, start) = match v.ty {
-            Type::Real { unit, start, .. } => (unit.unwrap_or(""), start.map(|s| s.to_string())),
-            Type::Integer { start, .. } | Type::Enumeration { start, .. } => {
-                ("", start.map(|s| s.to_string()))
-            }
-        };
-        let _ = writeln!(
-            rows,
-            "<tr><td><code>{}</code></td><td>{vr}</td><td>{:?}</td><td>{:?}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-            escape(v.name),
-            v.causality,
-            v.variability,
-            start.unwrap_or_default(),
-            escape(unit),
-            escape(v.description)
-        );
-    }
-    rows
 }
 
 /// `model.png`: the cart on its track and the pendulum, 20 degrees off

@@ -10,7 +10,7 @@ use fmu_model_description::{
 };
 
 use fmu_runtime::solver::{DormandPrince45, Rk4, Rosenbrock23, Solver};
-use fmu_runtime::{FmuModel, LOG_CATEGORIES, Variable};
+use fmu_runtime::{FmuModel, Variable};
 
 use crate::pendulum::{self, Parameters, State};
 
@@ -142,25 +142,15 @@ impl FmuModel for InvertedPendulum {
     type State = State;
 
     const INFO: ModelInfo = ModelInfo {
-        model_name: "InvertedPendulum",
-        model_identifier: "InvertedPendulum",
-        description: "Nonlinear inverted pendulum on a cart (CTMS tutorial \"Inverted Pendulum: Simulink Modeling\"), integrated inside the FMU",
-        author: "",
         version: env!("CARGO_PKG_VERSION"),
-        copyright: "",
         license: "MIT",
-        generation_tool: concat!(
-            "inverted-pendulum FMI runtime (Rust) ",
-            env!("CARGO_PKG_VERSION")
-        ),
-        model_exchange: Some(fmu_runtime::capabilities::MODEL_EXCHANGE),
-        co_simulation: fmu_runtime::capabilities::CO_SIMULATION,
-        fmi3_model_exchange: Some(fmu_runtime::capabilities::FMI3_MODEL_EXCHANGE),
-        fmi3_co_simulation: fmu_runtime::capabilities::FMI3_CO_SIMULATION,
         units: UNITS,
         enumeration_types: &[SOLVER_TYPE],
-        log_categories: LOG_CATEGORIES,
         default_experiment: DefaultExperiment::new(0.0, 10.0, 1e-9, 1e-3),
+        ..fmu_runtime::model_info(
+            "InvertedPendulum",
+            "Nonlinear inverted pendulum on a cart (CTMS tutorial \"Inverted Pendulum: Simulink Modeling\"), integrated inside the FMU",
+        )
     };
 
     // The derivative declarations come in the order of the state vector

@@ -10,44 +10,20 @@
 //!
 //! Without `--target` the binary for this machine is built. Each `--target`
 //! adds that platform's binary to the same archive (see [`platform::PLATFORMS`]).
+//!
+//! The FMUs are the workspace's packages with a `[package.metadata.fmu]`
+//! table ([`workspace`]); adding a model adds no line here.
 
 mod cross_check;
 mod fmi3;
 mod package;
 mod platform;
+mod workspace;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-/// One FMU this workspace ships. Its package builds the cdylib and a
-/// `describe` binary (with the package's feature `describe`) that prints the
-/// model description, documentation, picture and reference files, so this
-/// packager links no model code and stays generic.
-pub struct FmuSpec {
-    /// Cargo package of the cdylib.
-    pub package: &'static str,
-    /// Cargo's library name (`lib<name>.so`, `<name>.dll`).
-    pub lib_name: &'static str,
-    pub model_identifier: &'static str,
-    /// The package's binary that prints `xml <date>` / `xml3 <date>` /
-    /// `html` / `png` / `reference [<name>]`.
-    pub describe: &'static str,
-}
-
-const FMUS: &[FmuSpec] = &[
-    FmuSpec {
-        package: "inverted-pendulum",
-        lib_name: "inverted_pendulum",
-        model_identifier: "InvertedPendulum",
-        describe: "describe-inverted-pendulum",
-    },
-    FmuSpec {
-        package: "state-feedback",
-        lib_name: "state_feedback",
-        model_identifier: "StateFeedback",
-        describe: "describe-state-feedback",
-    },
-];
+pub use workspace::FmuSpec;
 
 /// SSP systems: (name, folder with `SystemStructure.ssd`, FMUs it uses).
 const SYSTEMS: &[(&str, &str, &[&str])] = &[(
@@ -111,19 +87,18 @@ fn run() -> Result<(), String> {
     };
     std::fs::create_dir_all(&out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
     let date = package::generation_date_and_time()?;
-    for fmu in FMUS {
+    for fmu in &workspace::fmus(&root)? {
         let xml = platform::describe(&root, fmu, &["xml", &date])?;
         let html = platform::describe(&root, fmu, &["html"])?;
-        let mut extra = vec![
-            ("documentation/index.html".to_owned(), html.into_bytes()),
-            (
-                "model.png".to_owned(),
-                platform::describe_bytes(&root, fmu, &["png"])?,
-            ),
-        ];
+        let mut extra = vec![("documentation/index.html".to_owned(), html.into_bytes())];
+        // A model without a picture prints none.
+        let png = platform::describe_bytes(&root, fmu, &["png"])?;
+        if !png.is_empty() {
+            extra.push(("model.png".to_owned(), png));
+        }
         let reference = reference_files(&root, fmu)?;
         if !reference.is_empty() {
-            extra.extend(cross_check::fmi_ls_ref(fmu.model_identifier, &reference));
+            extra.extend(cross_check::fmi_ls_ref(&fmu.model_identifier, &reference));
         }
         let mut binaries = Vec::new();
         for &p in &platforms {
@@ -143,7 +118,7 @@ fn run() -> Result<(), String> {
         println!("wrote {}", path3.display());
         if !reference.is_empty() {
             let folders: Vec<&str> = platforms.iter().map(|p| p.fmi_folder).collect();
-            cross_check::write(&out_dir, fmu.model_identifier, &path, &folders, &reference)?;
+            cross_check::write(&out_dir, &fmu.model_identifier, &path, &folders, &reference)?;
             println!("wrote {}", out_dir.join("cross-check").display());
         }
     }

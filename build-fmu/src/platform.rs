@@ -105,7 +105,7 @@ pub fn build_library(
     let is_host = host().is_ok_and(|h| h.triple == platform.triple);
     let mut cmd = Command::new(cargo);
     cmd.current_dir(root)
-        .args(["build", "--release", "--lib", "-p", fmu.package]);
+        .args(["build", "--release", "--lib", "-p", &fmu.package]);
     if !is_host {
         cmd.args(["--target", platform.triple]);
     }
@@ -148,11 +148,11 @@ pub fn describe_bytes(root: &Path, fmu: &FmuSpec, args: &[&str]) -> Result<Vec<u
             "--release",
             "--quiet",
             "-p",
-            fmu.package,
+            &fmu.package,
             "--features",
             "describe",
             "--bin",
-            fmu.describe,
+            &fmu.describe,
             "--",
         ])
         .args(args)

@@ -2,10 +2,8 @@
 //! control law. It has no continuous states: the output follows the inputs
 //! at every instant (direct feedthrough).
 
-use fmu_model_description::{DefaultExperiment, ModelInfo, ScalarVariable as Sv, Variability, si};
-use fmu_runtime::solver::{DormandPrince45, Solver};
-use fmu_runtime::{FmuModel, LOG_CATEGORIES, Variable};
-use nalgebra::SVector;
+use fmu_model_description::{DefaultExperiment, ModelInfo, ScalarVariable as Sv, si};
+use fmu_runtime::{FmuModel, NoStates, Variable};
 
 use crate::law::Gains;
 
@@ -48,12 +46,7 @@ macro_rules! gain {
 
 /// A tunable parameter.
 const fn tunable(meta: Sv, get: fn(&StateFeedback) -> f64, set: fn(&mut StateFeedback, f64)) -> V {
-    V::real(
-        meta.causality(fmu_model_description::Causality::Parameter)
-            .variability(Variability::Tunable),
-        get,
-        Some(set),
-    )
+    V::real(meta.tunable_parameter(), get, Some(set))
 }
 
 /// The partials of F with respect to the knowns `(x, v, phi, omega, r)`.
@@ -68,21 +61,13 @@ fn force_partials(s: &StateFeedback, d: &mut [f64]) {
 }
 
 impl FmuModel for StateFeedback {
-    type State = SVector<f64, 0>;
+    type State = NoStates;
 
     const INFO: ModelInfo = ModelInfo {
-        model_name: "StateFeedback",
-        model_identifier: "StateFeedback",
-        description: "State-feedback controller F = Nbar r - K (x, v, phi, omega) of the CTMS inverted pendulum (LQR design), optionally saturated",
-        author: "",
         version: env!("CARGO_PKG_VERSION"),
-        copyright: "",
         license: "MIT",
-        generation_tool: concat!("fmu-runtime (Rust) ", env!("CARGO_PKG_VERSION")),
         model_exchange: None,
-        co_simulation: fmu_runtime::capabilities::CO_SIMULATION,
         fmi3_model_exchange: None,
-        fmi3_co_simulation: fmu_runtime::capabilities::FMI3_CO_SIMULATION,
         units: &[
             si::S,
             si::M,
@@ -95,9 +80,11 @@ impl FmuModel for StateFeedback {
             si::N_PER_RAD,
             si::N_S_PER_RAD,
         ],
-        enumeration_types: &[],
-        log_categories: LOG_CATEGORIES,
         default_experiment: DefaultExperiment::new(0.0, 10.0, 1e-9, 1e-3),
+        ..fmu_runtime::model_info(
+            "StateFeedback",
+            "State-feedback controller F = Nbar r - K (x, v, phi, omega) of the CTMS inverted pendulum (LQR design), optionally saturated",
+        )
     };
 
     // Knowns of the partials (no states): the inputs x, v, phi, omega, r.
@@ -157,29 +144,8 @@ impl FmuModel for StateFeedback {
             r: 0.0,
         }
     }
-
-    fn states(&self) -> Self::State {
-        SVector::zeros()
-    }
-
-    fn set_states(&mut self, _x: &Self::State) {}
-
-    fn derivatives(&self, _t: f64, _x: &Self::State) -> Self::State {
-        SVector::zeros()
-    }
-
-    fn check(&self) -> Result<(), String> {
-        let g = &self.gains;
-        if g.K.iter().chain([&g.Nbar, &g.Fmax]).all(|v| v.is_finite()) && g.Fmax >= 0.0 {
-            Ok(())
-        } else {
-            Err("gains must be finite and Fmax >= 0".into())
-        }
-    }
-
-    fn solver(&self, tolerance: f64) -> Solver<Self::State> {
-        Solver::DormandPrince45(DormandPrince45::new(tolerance, tolerance))
-    }
+    // No check: the runtime refuses a value that is not finite or below
+    // its declared min (Fmax >= 0), and every finite gain is a valid law.
 }
 
 #[cfg(test)]

@@ -3,12 +3,13 @@
 //! the same FMI runtime as the pendulum.
 //!
 //! - [`law`]: the control law (pure Rust);
-//! - [`fmu`]: its variables, bound to the law;
-//! - [`documentation`] (with the feature `describe`): its documentation
-//!   page and picture, which `src/bin/` prints for build-fmu.
+//! - [`fmu`]: its variables, bound to the law (everything else the
+//!   runtime's defaults: no states, the default solver, no check beyond the
+//!   declared limits).
+//!
+//! Its documentation page is generated from the declarations
+//! (`src/bin/describe-state-feedback.rs`, with the feature `describe`).
 
-#[cfg(feature = "describe")]
-pub mod documentation;
 pub mod fmu;
 pub mod law;
 

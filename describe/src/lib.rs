@@ -4,18 +4,22 @@
 //! model code linked in.
 //!
 //! ```text
+//! <describe-bin> identifier                    the modelIdentifier
 //! <describe-bin> xml <generationDateAndTime>   modelDescription.xml (FMI 2.0)
 //! <describe-bin> xml3 <generationDateAndTime>  modelDescription.xml (FMI 3.0)
 //! <describe-bin> html                          documentation/index.html
-//! <describe-bin> png                           model.png
+//! <describe-bin> png                           model.png (nothing: no picture)
 //! <describe-bin> reference                     the names of the reference files, one a line
 //! <describe-bin> reference <name>              one of them
 //! ```
 //!
-//! [`Canvas`] draws the small `model.png` pictures.
+//! A model without a page of its own gets [`page::default_page`], generated
+//! from its declarations; [`Canvas`] draws the small `model.png` pictures.
 
 use std::io::Write;
 use std::process::ExitCode;
+
+pub mod page;
 
 use fmu_runtime::{
     FmuModel, check_declarations, with_fmi3_model_description, with_model_description,
@@ -26,14 +30,25 @@ pub type ReferenceFile = (&'static str, fn() -> String);
 
 /// What a model documents besides its model description.
 pub struct Documentation {
-    /// `documentation/index.html`.
-    pub html: fn() -> String,
-    /// `model.png`.
-    pub png: fn() -> Vec<u8>,
+    /// `documentation/index.html`; `None`: [`page::default_page`] of the
+    /// declarations.
+    pub html: Option<fn() -> String>,
+    /// `model.png`; `None`: the FMU has no picture.
+    pub png: Option<fn() -> Vec<u8>>,
     /// The files of its reference experiment (FMI-LS-REF and the cross-check
     /// rules): `(name, contents)` with names `ref.csv`, `in.csv`, `ref.opt`,
     /// `ReadMe.md`; empty when the model has none.
     pub reference: &'static [ReferenceFile],
+}
+
+impl Documentation {
+    /// Nothing but the model description: the generated page, no picture,
+    /// no reference experiment.
+    pub const GENERATED: Self = Self {
+        html: None,
+        png: None,
+        reference: &[],
+    };
 }
 
 /// Runs the command for model `M`.
@@ -55,8 +70,12 @@ pub fn run<M: FmuModel>(docs: Documentation) -> ExitCode {
             }
             .into_bytes()
         }
-        ["html"] => (docs.html)().into_bytes(),
-        ["png"] => (docs.png)(),
+        ["identifier"] => format!("{}\n", M::INFO.model_identifier).into_bytes(),
+        ["html"] => docs
+            .html
+            .map_or_else(|| page::default_page::<M>(""), |html| html())
+            .into_bytes(),
+        ["png"] => docs.png.map(|png| png()).unwrap_or_default(),
         ["reference"] => docs
             .reference
             .iter()
@@ -72,7 +91,7 @@ pub fn run<M: FmuModel>(docs: Documentation) -> ExitCode {
         },
         _ => {
             eprintln!(
-                "usage: describe (xml <generationDateAndTime> | xml3 <generationDateAndTime> | html | png | reference [<name>])"
+                "usage: describe (identifier | xml <generationDateAndTime> | xml3 <generationDateAndTime> | html | png | reference [<name>])"
             );
             return ExitCode::from(2);
         }

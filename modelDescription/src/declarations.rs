@@ -203,6 +203,13 @@ impl ScalarVariable {
             .variability(Variability::Fixed)
     }
 
+    /// `causality="parameter" variability="tunable"`: settable between
+    /// communication steps and in event mode too.
+    pub const fn tunable_parameter(self) -> Self {
+        self.causality(Causality::Parameter)
+            .variability(Variability::Tunable)
+    }
+
     /// `initial="exact"`.
     pub const fn exact(self) -> Self {
         self.initial(Initial::Exact)

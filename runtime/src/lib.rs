@@ -42,6 +42,7 @@
 mod boundary;
 mod c_common;
 mod declarations;
+mod defaults;
 mod fmi2;
 mod fmi3;
 mod input;
@@ -59,6 +60,7 @@ mod version;
 pub use declarations::{
     check_declarations, scalar_variables, with_fmi3_model_description, with_model_description,
 };
+pub use defaults::{NoStates, model_info};
 pub use fmi2::c_types;
 /// The C types of the FMI 3.0 headers, for importers written in Rust.
 pub use fmi3::c_types as fmi3_c_types;

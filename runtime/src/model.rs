@@ -4,7 +4,7 @@
 
 use fmu_model_description::{Causality, Initial, ModelInfo, ScalarVariable, Variability};
 
-use crate::solver::{Solver, StateVector};
+use crate::solver::{DormandPrince45, Solver, StateVector};
 
 /// How the runtime reads and writes one variable of a model `M`.
 #[derive(Debug)]
@@ -65,6 +65,12 @@ impl<M> Variable<M> {
         /// A Real variable that can be read and, if `set` is given, written.
         real, f64, Real
     );
+
+    /// A Real calculated from the others (initial calculated, never set):
+    /// a state derivative, or an output that is not a state.
+    pub const fn calculated(meta: ScalarVariable, get: fn(&M) -> f64) -> Self {
+        Self::real(meta.calculated(), get, None)
+    }
 
     /// Adds the partial derivatives of this unknown (see [`Variable::partials`]).
     pub const fn with_partials(mut self, partials: fn(&M, &mut [f64])) -> Self {
@@ -153,7 +159,8 @@ const fn settable_in(m: &ScalarVariable) -> u8 {
 /// parameters, inputs and continuous states. It must be reachable through
 /// the settable variables, which is what FMU states are serialized from.
 pub trait FmuModel: Clone + Send + 'static {
-    /// The continuous state vector.
+    /// The continuous state vector: an `SVector<f64, N>` of nalgebra, or
+    /// [`NoStates`](crate::NoStates).
     type State: StateVector;
 
     /// Model name, identifier, capabilities, units, default experiment.
@@ -166,21 +173,38 @@ pub trait FmuModel: Clone + Send + 'static {
     /// The model at its start values.
     fn new() -> Self;
 
-    fn states(&self) -> Self::State;
+    /// The continuous states. The default, zeros, is for a model without
+    /// states ([`NoStates`](crate::NoStates)); a model with states overrides
+    /// it with [`FmuModel::set_states`] and [`FmuModel::derivatives`]
+    /// ([`check_declarations`](crate::check_declarations) catches one left
+    /// out: the declared states would not read the model's).
+    fn states(&self) -> Self::State {
+        Self::State::zeros()
+    }
 
-    fn set_states(&mut self, x: &Self::State);
+    /// Sets the continuous states (the default does nothing: no states).
+    fn set_states(&mut self, _x: &Self::State) {}
 
     /// `dx/dt` at time `t` (s) and state `x`, with the current inputs and
-    /// parameters.
-    fn derivatives(&self, t: f64, x: &Self::State) -> Self::State;
+    /// parameters (the default, zeros: no states).
+    fn derivatives(&self, _t: f64, _x: &Self::State) -> Self::State {
+        Self::State::zeros()
+    }
 
-    /// Checks the parameters after they changed; the message says what is
-    /// wrong.
-    fn check(&self) -> Result<(), String>;
+    /// Checks the parameters after they changed, beyond what the runtime
+    /// checks of each value set (finite, not below its declared `min`, an
+    /// item of its enumeration); the message says what is wrong. The
+    /// default accepts every value within those limits.
+    fn check(&self) -> Result<(), String> {
+        Ok(())
+    }
 
     /// The integrator the model's parameters select, for relative tolerance
-    /// `tolerance`.
-    fn solver(&self, tolerance: f64) -> Solver<Self::State>;
+    /// `tolerance`. The default: Dormand-Prince 4(5) with `tolerance` as
+    /// both relative and absolute tolerance.
+    fn solver(&self, tolerance: f64) -> Solver<Self::State> {
+        Solver::DormandPrince45(DormandPrince45::new(tolerance, tolerance))
+    }
 
     /// A bound the state must stay within in Co-Simulation, as a function
     /// of the state that is positive inside: the FMU stops where it reaches

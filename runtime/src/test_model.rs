@@ -1,41 +1,17 @@
 //! Two tiny models for the runtime's own unit tests, so that they need no
 //! model crate: a driven harmonic oscillator (two states, an input, a
-//! bound) and a stateless gain (the outputs follow the inputs).
+//! bound) and a stateless gain (the outputs follow the inputs, everything
+//! else the trait's defaults).
 
-use fmu_model_description::{
-    BaseUnit, DefaultExperiment, ModelInfo, ScalarVariable as Sv, UnitDefinition,
-};
-use nalgebra::{SVector, Vector2};
+use fmu_model_description::{ModelInfo, ScalarVariable as Sv};
+use nalgebra::Vector2;
 
 use crate::model::{FmuModel, Variable};
-use crate::solver::{DormandPrince45, Solver};
-
-const UNITS: &[UnitDefinition] = &[UnitDefinition::new(
-    "s",
-    BaseUnit {
-        s: 1,
-        ..BaseUnit::ONE
-    },
-)];
 
 const fn info(name: &'static str) -> ModelInfo {
     ModelInfo {
-        model_name: name,
-        model_identifier: name,
-        description: "a test model of the runtime",
-        author: "",
-        version: "0",
-        copyright: "",
-        license: "MIT",
-        generation_tool: "fmu-runtime tests",
-        model_exchange: Some(crate::capabilities::MODEL_EXCHANGE),
-        co_simulation: crate::capabilities::CO_SIMULATION,
-        fmi3_model_exchange: Some(crate::capabilities::FMI3_MODEL_EXCHANGE),
-        fmi3_co_simulation: crate::capabilities::FMI3_CO_SIMULATION,
-        units: UNITS,
-        enumeration_types: &[],
-        log_categories: crate::LOG_CATEGORIES,
-        default_experiment: DefaultExperiment::new(0.0, 10.0, 1e-9, 1e-3),
+        default_experiment: fmu_model_description::DefaultExperiment::new(0.0, 10.0, 1e-9, 1e-3),
+        ..crate::model_info(name, "a test model of the runtime")
     }
 }
 
@@ -108,14 +84,6 @@ impl FmuModel for Oscillator {
         Vector2::new(x[1], self.F - x[0])
     }
 
-    fn check(&self) -> Result<(), String> {
-        Ok(())
-    }
-
-    fn solver(&self, tolerance: f64) -> Solver<Vector2<f64>> {
-        Solver::DormandPrince45(DormandPrince45::new(tolerance, tolerance))
-    }
-
     const BOUND_INDICATOR: Option<Sv> = Some(
         Sv::real("vMargin", "bound - |v|: the event indicator of the bound")
             .calculated()
@@ -138,7 +106,7 @@ pub struct Gain {
 }
 
 impl FmuModel for Gain {
-    type State = SVector<f64, 0>;
+    type State = crate::NoStates;
     const INFO: ModelInfo = info("Gain");
     const VARIABLES: &'static [Variable<Self>] = &[
         Variable::<Gain>::real(
@@ -159,24 +127,6 @@ impl FmuModel for Gain {
 
     fn new() -> Self {
         Self { u: 0.0 }
-    }
-
-    fn states(&self) -> SVector<f64, 0> {
-        SVector::zeros()
-    }
-
-    fn set_states(&mut self, _: &SVector<f64, 0>) {}
-
-    fn derivatives(&self, _t: f64, _: &SVector<f64, 0>) -> SVector<f64, 0> {
-        SVector::zeros()
-    }
-
-    fn check(&self) -> Result<(), String> {
-        Ok(())
-    }
-
-    fn solver(&self, tolerance: f64) -> Solver<SVector<f64, 0>> {
-        Solver::DormandPrince45(DormandPrince45::new(tolerance, tolerance))
     }
 }
 

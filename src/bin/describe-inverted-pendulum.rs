@@ -6,8 +6,8 @@ use inverted_pendulum::{documentation, experiment};
 
 fn main() -> std::process::ExitCode {
     fmu_describe::run::<inverted_pendulum::fmu::InvertedPendulum>(fmu_describe::Documentation {
-        html: documentation::html,
-        png: documentation::png,
+        html: Some(documentation::html),
+        png: Some(documentation::png),
         reference: experiment::REFERENCE_FILES,
     })
 }
