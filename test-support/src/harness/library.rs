@@ -1,69 +1,49 @@
 //! A shared library loaded the way an importer loads an FMU's binary
-//! (`dlopen`), so that the benchmarks can drive two builds side by side.
+//! (`dlopen`, through libloading), so that the benchmarks can drive two
+//! builds side by side.
 
-use std::ffi::{CStr, CString, c_void};
+use std::ffi::c_void;
 use std::path::Path;
 
-/// A `dlopen`ed shared library, closed on drop.
+use libloading::os::unix::{Library, RTLD_LOCAL, RTLD_NOW};
+
+/// A loaded shared library, closed on drop.
 pub struct SharedLibrary {
-    handle: *mut c_void,
+    library: Library,
     path: String,
-}
-
-// SAFETY: the handle is only passed to dlsym and dlclose, which are
-// thread-safe (POSIX).
-unsafe impl Send for SharedLibrary {}
-// SAFETY: as above.
-unsafe impl Sync for SharedLibrary {}
-
-/// `dlerror()`'s message, or `what` if it has none.
-fn dl_error(what: &str) -> String {
-    // SAFETY: dlerror returns NULL or a NUL-terminated string valid until the
-    // next dl call on this thread; it is copied at once.
-    let e = unsafe { libc::dlerror() };
-    if e.is_null() {
-        what.to_owned()
-    } else {
-        // SAFETY: as above.
-        unsafe { CStr::from_ptr(e) }.to_string_lossy().into_owned()
-    }
 }
 
 impl SharedLibrary {
     /// Loads `path` with its own symbols (RTLD_LOCAL), so that two builds of
     /// one FMU can be loaded at once.
     pub fn open(path: &Path) -> Result<Self, String> {
-        let c_path = CString::new(path.as_os_str().as_encoded_bytes())
-            .map_err(|_| format!("{}: a path with NUL", path.display()))?;
-        // SAFETY: a NUL-terminated path; the flags are dlopen's.
-        let handle = unsafe { libc::dlopen(c_path.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) };
-        if handle.is_null() {
-            return Err(dl_error(&format!("dlopen {}", path.display())));
-        }
+        // SAFETY: loading runs the library's initialisers; the libraries
+        // loaded here are this workspace's FMU binaries, whose Rust
+        // initialisers do nothing unsound.
+        let library = unsafe { Library::open(Some(path), RTLD_NOW | RTLD_LOCAL) }
+            .map_err(|e| format!("dlopen {}: {e}", path.display()))?;
         Ok(Self {
-            handle,
+            library,
             path: path.display().to_string(),
         })
     }
 
-    /// The address of the symbol `name` (NUL-terminated).
+    /// The address of the symbol `name` (NUL-terminated). What is looked up
+    /// must not be used after the library is dropped (the owner's duty).
     pub fn symbol(&self, name: &str) -> Result<*mut c_void, String> {
-        let c_name = CStr::from_bytes_with_nul(name.as_bytes())
-            .map_err(|_| format!("{name:?}: not a NUL-terminated name"))?;
-        // SAFETY: a live handle and a NUL-terminated name.
-        let address = unsafe { libc::dlsym(self.handle, c_name.as_ptr()) };
-        if address.is_null() {
-            let name = name.trim_end_matches('\0');
-            return Err(format!("{}: no symbol {name}", self.path));
+        if !name.ends_with('\0') || name[..name.len() - 1].contains('\0') {
+            return Err(format!("{name:?}: not a NUL-terminated name"));
         }
-        Ok(address)
-    }
-}
-
-impl Drop for SharedLibrary {
-    fn drop(&mut self) {
-        // SAFETY: the handle came from dlopen and is closed once; what was
-        // looked up in it must not be used afterwards (the owner's duty).
-        unsafe { libc::dlclose(self.handle) };
+        // SAFETY: the symbol is read as an address, not called or
+        // dereferenced here; its type is the caller's to know.
+        let symbol = unsafe { self.library.get::<*mut c_void>(name.as_bytes()) };
+        match symbol.map(|s| *s) {
+            Ok(address) if !address.is_null() => Ok(address),
+            _ => Err(format!(
+                "{}: no symbol {}",
+                self.path,
+                name.trim_end_matches('\0')
+            )),
+        }
     }
 }
