@@ -6,7 +6,7 @@
 //!
 //! - [`pendulum`]: the physics (pure Rust, no FFI, no FMI);
 //! - [`fmu`]: the pendulum's FMU: its variables, bound to the physics;
-//! - [`documentation`] and [`experiment`] (with the feature `describe`):
+//! - `documentation` and `experiment` (with the feature `describe`):
 //!   the FMU's documentation page, its picture, and the reference files of
 //!   the tutorial's experiment, which `src/bin/` prints for build-fmu with
 //!   the model description;

@@ -21,6 +21,8 @@
 //!
 //! This crate knows nothing of any particular model and nothing of the C API.
 
+#![warn(missing_docs)]
+
 mod declarations;
 mod document;
 pub mod fmi3;
@@ -38,7 +40,9 @@ pub use rules::check;
 /// The value reference of `variables[i]` is `i`.
 #[derive(Debug, Clone, Copy)]
 pub struct ModelDescription<'a> {
+    /// Everything but the variables.
     pub info: &'a ModelInfo,
+    /// The variables, `time` first.
     pub variables: &'a [ScalarVariable],
 }
 

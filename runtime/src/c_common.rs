@@ -25,7 +25,10 @@ pub(crate) fn doubling(message: &str, special: char) -> CString {
 /// A C typedef list, written as the header's table: `name = type`.
 macro_rules! c_typedefs {
     ($($name:ident = $ty:ty),* $(,)?) => {
-        $(pub type $name = $ty;)*
+        $(
+            #[doc = concat!("`", stringify!($name), "` of the standard's headers.")]
+            pub type $name = $ty;
+        )*
     };
 }
 pub(crate) use c_typedefs;
@@ -42,12 +45,20 @@ macro_rules! c_status {
         #[repr(C)]
         #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
         pub enum $name {
+            #[doc = concat!("`", stringify!($ok), "`.")]
             $ok = 0,
+            #[doc = concat!("`", stringify!($warning), "`.")]
             $warning = 1,
+            #[doc = concat!("`", stringify!($discard), "`.")]
             $discard = 2,
+            #[doc = concat!("`", stringify!($error), "`.")]
             $error = 3,
+            #[doc = concat!("`", stringify!($fatal), "`.")]
             $fatal = 4,
-            $($extra,)*
+            $(
+                #[doc = concat!("`", stringify!($extra), "`.")]
+                $extra,
+            )*
         }
 
         impl From<$crate::status::Status> for $name {

@@ -53,6 +53,7 @@ impl<M: FmuModel, V: Version> Instance<M, V> {
         (V::phase(self.state), self.state.name())
     }
 
+    /// `fmi2Terminate` / `fmi3Terminate`.
     pub fn terminate(&mut self) -> CallResult {
         self.state = V::TERMINATED;
         let (t, work) = (self.sim.time, self.sim.work);
@@ -61,6 +62,7 @@ impl<M: FmuModel, V: Version> Instance<M, V> {
         Ok(Status::Ok)
     }
 
+    /// `fmi2Reset` / `fmi3Reset`: back to the start values.
     pub fn reset(&mut self) -> CallResult {
         self.state = V::INSTANTIATED;
         self.sim = Simulation::new();
@@ -126,6 +128,8 @@ impl<M: FmuModel, V: Version> Instance<M, V> {
         Ok(Status::Ok)
     }
 
+    /// `fmi2GetDirectionalDerivative` / `fmi3GetDirectionalDerivative`:
+    /// `dv_unknown` = the Jacobian of `unknowns` by `knowns` times `dv_known`.
     pub fn directional_derivative(
         &self,
         unknowns: &[u32],
@@ -139,6 +143,8 @@ impl<M: FmuModel, V: Version> Instance<M, V> {
         Ok(Status::Ok)
     }
 
+    /// `fmi2GetRealOutputDerivatives`: the time derivative of order
+    /// `orders[i]` of output `vrs[i]`.
     pub fn get_output_derivatives(
         &self,
         vrs: &[u32],
@@ -151,26 +157,31 @@ impl<M: FmuModel, V: Version> Instance<M, V> {
 
     // Model Exchange: the importer's integrator owns time and the states.
 
+    /// `fmi2SetTime` / `fmi3SetTime` (Model Exchange).
     pub fn set_time(&mut self, t: f64) -> CallResult {
         self.sim.set_time(t)?;
         Ok(Status::Ok)
     }
 
+    /// Sets the continuous states (Model Exchange).
     pub fn set_continuous_states(&mut self, x: &[f64]) -> CallResult {
         self.sim.set_continuous_states(x)?;
         Ok(Status::Ok)
     }
 
+    /// Reads the continuous states (Model Exchange).
     pub fn get_continuous_states(&self, x: &mut [f64]) -> CallResult {
         self.sim.get_continuous_states(x)?;
         Ok(Status::Ok)
     }
 
+    /// Reads the state derivatives (Model Exchange).
     pub fn get_derivatives(&self, dx: &mut [f64]) -> CallResult {
         self.sim.get_derivatives(dx)?;
         Ok(Status::Ok)
     }
 
+    /// Reads the states' nominal values (all 1).
     pub fn get_nominals(&self, nominals: &mut [f64]) -> CallResult {
         self.sim.get_nominals(nominals)?;
         Ok(Status::Ok)

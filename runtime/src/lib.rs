@@ -1,8 +1,8 @@
 //! The FMI runtime shared by this workspace's FMUs: the whole C API of FMI
 //! 2.0 and FMI 3.0 (Model Exchange and Co-Simulation) from one binary,
 //! generic over a model ([`FmuModel`]). A model crate declares its variables
-//! and its equations, and exports the C API with one line,
-//! `fmu_runtime::export_fmi2!(MyModel);`.
+//! and its equations, and exports the C API of each version with one line,
+//! `fmu_runtime::export_fmi2!(MyModel);` and `fmu_runtime::export_fmi3!(MyModel);`.
 //!
 //! What a model crate uses:
 //!
@@ -14,7 +14,72 @@
 //! - [`check_declarations`], [`scalar_variables`],
 //!   [`with_model_description`] and [`with_fmi3_model_description`] for its
 //!   tests, documentation and describe binary;
-//! - [`export_fmi2!`] for its `cdylib`.
+//! - [`model_info`] and [`NoStates`]: the defaults most models take;
+//! - [`export_fmi2!`] and [`export_fmi3!`] for its `cdylib`.
+//!
+//! # Writing a model
+//!
+//! A model is a struct that holds its parameters, inputs and states, its
+//! variables (each declared once, with its accessors), and its equations;
+//! [`model_info`] and the trait's defaults give the rest (a model without
+//! states writes `type State = NoStates;` and no equations). The complete
+//! example, the Van der Pol oscillator of the Reference FMUs packaged by
+//! build-fmu, is `runtime/examples/vanderpol/src/lib.rs`; exponential decay
+//! in a few lines:
+//!
+//! ```
+//! use fmu_model_description::{ModelInfo, ScalarVariable as Sv};
+//! use fmu_runtime::{FmuModel, Variable};
+//! use nalgebra::Vector1;
+//!
+//! /// `der(x) = -k x`.
+//! #[derive(Debug, Clone)]
+//! pub struct Decay {
+//!     x: Vector1<f64>,
+//!     k: f64,
+//! }
+//!
+//! type V = Variable<Decay>;
+//!
+//! impl FmuModel for Decay {
+//!     type State = Vector1<f64>;
+//!     const INFO: ModelInfo = fmu_runtime::model_info("Decay", "exponential decay");
+//!     // Value references 1, 2, 3 (0 is time); partials by the states.
+//!     const VARIABLES: &'static [V] = &[
+//!         V::state::<0>(Sv::real("x", "the decaying quantity").start(1.0)),
+//!         V::calculated(Sv::real("der_x", "dx/dt").derivative_of("x"), |s| -s.k * s.x[0])
+//!             .with_partials(|s, d| d[0] = -s.k),
+//!         V::real(Sv::real("k", "rate").fixed_parameter().start(1.0), |s| s.k, Some(|s, v| s.k = v)),
+//!     ];
+//!     fn new() -> Self {
+//!         Self { x: Vector1::new(1.0), k: 1.0 }
+//!     }
+//!     fn states(&self) -> Vector1<f64> {
+//!         self.x
+//!     }
+//!     fn set_states(&mut self, x: &Vector1<f64>) {
+//!         self.x = *x;
+//!     }
+//!     fn derivatives(&self, _t: f64, x: &Vector1<f64>) -> Vector1<f64> {
+//!         -self.k * x
+//!     }
+//! }
+//!
+//! // The C API of both versions, for the crate's cdylib.
+//! fmu_runtime::export_fmi2!(Decay);
+//! fmu_runtime::export_fmi3!(Decay);
+//!
+//! fn main() {
+//!     // What the describe binary checks before it writes the XML.
+//!     fmu_runtime::check_declarations::<Decay>().unwrap();
+//!     let xml = Decay::model_description_xml("2026-01-01T00:00:00Z");
+//!     assert!(xml.contains(r#"name="der_x""#));
+//! }
+//! ```
+//!
+//! build-fmu packages every workspace package that has a
+//! `[package.metadata.fmu]` table, a `cdylib` and a `describe-<package>`
+//! binary (`fmu_describe::run`, with the feature `describe`).
 //!
 //! [`c_types`] are the C types of the FMI 2.0 headers, for importers
 //! written in Rust (this workspace's tests).
@@ -38,6 +103,8 @@
 //!   where it stopped. `fmi2SetFMUstate` or `fmi2Reset` start over.
 //! - The memory callbacks are not used (`canNotUseMemoryManagementFunctions`).
 //! - A NULL logger is accepted: the instance then logs nothing.
+
+#![warn(missing_docs)]
 
 mod boundary;
 mod c_common;
@@ -78,6 +145,8 @@ pub mod capabilities {
         ModelExchangeCapabilities,
     };
 
+    /// FMI 2.0 Co-Simulation: variable steps, interpolated inputs, output derivatives up to order
+    /// 2, FMU states, directional derivatives.
     pub const CO_SIMULATION: CoSimulationCapabilities = CoSimulationCapabilities {
         needs_execution_tool: false,
         can_handle_variable_communication_step_size: true,
@@ -91,6 +160,8 @@ pub mod capabilities {
         provides_directional_derivative: true,
     };
 
+    /// FMI 2.0 Model Exchange: FMU states, directional derivatives; `fmi2CompletedIntegratorStep`
+    /// is not needed.
     pub const MODEL_EXCHANGE: ModelExchangeCapabilities = ModelExchangeCapabilities {
         needs_execution_tool: false,
         completed_integrator_step_not_needed: true,

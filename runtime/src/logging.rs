@@ -99,6 +99,7 @@ impl Category {
 /// Where a message goes: the importer's callback, in the form its FMI
 /// version wants.
 pub trait Sink {
+    /// Passes one message to the importer's logger.
     fn emit(&self, status: Status, category: Category, message: &str);
 
     /// Whether messages of `category` reach the importer whatever the

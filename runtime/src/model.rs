@@ -9,13 +9,18 @@ use crate::solver::{DormandPrince45, Solver, StateVector};
 /// How the runtime reads and writes one variable of a model `M`.
 #[derive(Debug)]
 pub enum Access<M> {
+    /// A Real (FMI 3.0: `Float64`).
     Real {
+        /// Reads the value.
         get: fn(&M) -> f64,
         /// `None` for variables that can never be set (calculated ones).
         set: Option<fn(&mut M, f64)>,
     },
+    /// An Integer or Enumeration (FMI 3.0: `Int32`).
     Integer {
+        /// Reads the value.
         get: fn(&M) -> i32,
+        /// `None` for variables that can never be set.
         set: Option<fn(&mut M, i32)>,
     },
 }
@@ -33,7 +38,9 @@ impl<M> Copy for Access<M> {}
 /// model's list (plus one; value reference 0 is `time`).
 #[derive(Debug)]
 pub struct Variable<M> {
+    /// The declaration in the model description.
     pub meta: ScalarVariable,
+    /// How the runtime reads and writes it.
     pub access: Access<M>,
     /// For an unknown of `fmi2GetDirectionalDerivative` (an output or a state
     /// derivative): writes its partial derivatives with respect to the

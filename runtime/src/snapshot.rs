@@ -40,7 +40,9 @@ use crate::solver::memory::{Sink, Source};
 
 /// A machine state as an FMU state stores it: one byte.
 pub trait MachineCode: Copy {
+    /// The value's code in the FMU-state format.
     fn code(self) -> u8;
+    /// The value of a code; `None` for a code of no value.
     fn from_code(code: u8) -> Option<Self>;
     /// Whether initialization is over (the integrator is then the one the
     /// parameters select).

@@ -4,10 +4,15 @@
 /// only asynchronous steps would need).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Status {
+    /// Success.
     Ok,
+    /// Success, with something the importer should know.
     Warning,
+    /// The call could not do what was asked (a failed step); the instance stays usable.
     Discard,
+    /// The call was refused or failed; the instance is as it was, unless the error was internal.
     Error,
+    /// The instance cannot be used any more.
     Fatal,
 }
 

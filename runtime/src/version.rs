@@ -11,7 +11,9 @@ use crate::snapshot::MachineCode;
 /// The interface an instance was instantiated for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Interface {
+    /// Model Exchange.
     ModelExchange,
+    /// Co-Simulation.
     CoSimulation,
 }
 
@@ -27,7 +29,9 @@ impl fmt::Display for Interface {
 /// Which interface a function belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Belongs {
+    /// Either interface.
     Both,
+    /// The one interface.
     Only(Interface),
 }
 
@@ -50,6 +54,7 @@ pub trait Call: Copy {
     /// The interface the function belongs to.
     fn interface(self) -> Belongs;
 
+    /// Whether the call is allowed in `state`.
     fn is_allowed_in(self, state: impl State) -> bool {
         self.allowed() & state.bit() != 0
     }
@@ -57,14 +62,19 @@ pub trait Call: Copy {
 
 /// One FMI version.
 pub trait Version: Sized + 'static {
+    /// The version's states.
     type State: State;
+    /// The version's calls that take an instance.
     type Call: Call;
+    /// How the version's instance logs.
     type Sink: Sink;
     /// What a Co-Simulation instance of this version keeps of its importer
     /// beyond the logger (FMI 3.0: event mode, early return, the
     /// intermediate-update callback).
     type Importer: fmt::Debug;
+    /// The state after instantiation.
     const INSTANTIATED: Self::State;
+    /// The state after termination.
     const TERMINATED: Self::State;
     /// Entered after an internal error (a caught panic).
     const ERROR: Self::State;
@@ -138,9 +148,15 @@ macro_rules! call_table {
     ($prefix:literal; $($call:ident = $mask:expr, $belongs:expr;)*) => {
         /// Every C entry point that takes an instance.
         #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-        pub enum Call { $($call),* }
+        pub enum Call {
+            $(
+                #[doc = concat!("`", $prefix, stringify!($call), "`.")]
+                $call
+            ),*
+        }
 
         impl Call {
+            /// Every call, in the table's order.
             pub const ALL: &'static [Call] = &[$(Call::$call),*];
         }
 

@@ -1,9 +1,9 @@
 //! What the workspace's tests share.
 //!
-//! - [`reference`]: the pendulum's equations written again, independently of
+//! - [`reference`](mod@reference): the pendulum's equations written again, independently of
 //!   the FMU's code, and the tutorial's experiment integrated with them (the
 //!   reference result the FMU ships, and the tests' reference).
-//! - [`harness`] (feature `harness`): the tests' importer, which drives any
+//! - `harness` (feature `harness`): the tests' importer, which drives any
 //!   FMU of this workspace through its exported C API only; [`bench`]: the
 //!   benchmarks' clock and side-by-side rounds.
 

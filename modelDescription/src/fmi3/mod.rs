@@ -44,6 +44,7 @@ use crate::{Causality, Initial, ModelDescription, ModelInfo, ScalarVariable, Typ
 /// event indicators.
 #[derive(Debug, Clone, Copy)]
 pub struct Fmi3Description<'a> {
+    /// Everything but the variables, shared with FMI 2.0.
     pub info: &'a ModelInfo,
     /// `time` first: the value reference of `variables[i]` is `i`.
     pub variables: &'a [ScalarVariable],
@@ -155,7 +156,9 @@ pub struct Float64Type {
     /// from the pair, so distinct pairs have distinct names (the rules check
     /// that they are also unique among all types and variable names).
     pub name: String,
+    /// The unit's name.
     pub unit: &'static str,
+    /// The display unit, if any.
     pub display_unit: Option<&'static str>,
 }
 

@@ -33,6 +33,7 @@ use crate::{Causality, Initial, ScalarVariable, Variability};
 /// `<InitialUnknown>` or `<EventIndicator>`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Unknown {
+    /// The unknown's value reference.
     pub value_reference: u32,
     /// Value references of the knowns it depends on, ascending; `None`: all.
     pub dependencies: Option<Vec<u32>>,

@@ -27,4 +27,5 @@ pub type Instance<M> = crate::instance::Instance<M, Fmi2>;
 
 /// `fmi2GetTypesPlatform`, `fmi2GetVersion`.
 pub const TYPES_PLATFORM: &std::ffi::CStr = c"default";
+/// What `fmi2GetVersion` returns.
 pub const VERSION: &std::ffi::CStr = c"2.0";

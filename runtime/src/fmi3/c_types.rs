@@ -19,7 +19,9 @@ crate::c_common::c_typedefs! {
     fmi3Byte = u8, fmi3Binary = *const fmi3Byte, fmi3Clock = u8,
 }
 
+/// `fmi3True`.
 pub const fmi3True: fmi3Boolean = 1;
+/// `fmi3False`.
 pub const fmi3False: fmi3Boolean = 0;
 
 crate::c_common::c_status! {
@@ -52,7 +54,10 @@ pub type fmi3IntermediateUpdateCallback = unsafe extern "C" fn(
     early_return_time: *mut fmi3Float64,
 );
 
+/// `fmi3ClockUpdateCallback`.
 pub type fmi3ClockUpdateCallback =
     unsafe extern "C" fn(instance_environment: fmi3InstanceEnvironment);
+/// `fmi3LockPreemptionCallback`.
 pub type fmi3LockPreemptionCallback = unsafe extern "C" fn();
+/// `fmi3UnlockPreemptionCallback`.
 pub type fmi3UnlockPreemptionCallback = unsafe extern "C" fn();

@@ -27,7 +27,9 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// Which product of the Jacobian a call asks for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Product {
+    /// Jacobian times a seed (forward mode).
     Directional,
+    /// Transposed Jacobian times a seed (reverse mode, FMI 3.0).
     Adjoint,
 }
 

@@ -13,7 +13,9 @@ use crate::status::Refusal;
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[repr(u8)]
 pub enum Phase {
+    /// After instantiation, before initialization.
     Instantiated,
+    /// Initialization mode.
     Initialization,
     /// Co-Simulation at a communication point, Model Exchange in event mode.
     Running,
@@ -142,8 +144,10 @@ impl<M: FmuModel> Simulation<M> {
 
 /// A scalar type of the get/set functions: `fmi2Real` or `fmi2Integer`.
 pub trait Scalar: Copy {
+    /// The type's name, for messages.
     const KIND: &'static str;
     #[allow(clippy::type_complexity)]
+    /// The getter and setter of `access`, if it is of this type.
     fn accessors<M>(access: &Access<M>) -> Option<(fn(&M) -> Self, Option<fn(&mut M, Self)>)>;
     /// The independent variable's value, for the type it is declared with.
     fn time(t: f64) -> Option<Self>;

@@ -51,6 +51,7 @@ pub use rosenbrock::Rosenbrock23;
 /// An ODE `y' = f(t, y)`, with the Jacobian `df/dy` where an implicit
 /// method needs it.
 pub trait OdeSystem<S: StateVector> {
+    /// `dy/dt` at time `t` and state `y`.
     fn f(&mut self, t: f64, y: &S) -> S;
     /// `df/dy` at `(t, y)`; `None` where the system has none (an implicit
     /// method then fails with [`Failure::Jacobian`]).
@@ -88,9 +89,13 @@ pub trait StateVector:
     type Matrix: Copy + Debug + Send;
     /// `I - gamma J`, factorised for solving.
     type Factored;
+    /// The zero vector.
     fn zeros() -> Self;
+    /// The components.
     fn as_slice(&self) -> &[f64];
+    /// The components, writable.
     fn as_mut_slice(&mut self) -> &mut [f64];
+    /// Whether every component is finite.
     fn is_finite(&self) -> bool {
         self.as_slice().iter().all(|v| v.is_finite())
     }
@@ -173,27 +178,52 @@ pub enum Failure {
     /// the start of a step, or (RK4) after one. The error-controlled
     /// methods reject a non-finite trial step and try a smaller one, which
     /// ends in [`Failure::StepSizeUnderflow`] if that does not help.
-    NonFinite { t: f64 },
+    NonFinite {
+        /// When, s.
+        t: f64,
+    },
     /// At time `t` (s) a state component passed [`DIVERGED`] in magnitude:
     /// far beyond any physical meaning of the states (nominal 1).
-    Diverged { t: f64, value: f64 },
+    Diverged {
+        /// When, s.
+        t: f64,
+        /// The component's value.
+        value: f64,
+    },
     /// The step size fell below what the time's resolution allows.
-    StepSizeUnderflow { t: f64, h: f64 },
+    StepSizeUnderflow {
+        /// When, s.
+        t: f64,
+        /// The step size, s.
+        h: f64,
+    },
     /// The budget of internal steps per call was spent at time `t` (s).
-    TooManySteps { t: f64, steps: u32 },
+    TooManySteps {
+        /// When, s.
+        t: f64,
+        /// The steps taken.
+        steps: u32,
+    },
     /// At time `t` (s), with the step size `h` (s) the tolerance needs, the
     /// end of the call (`remaining` s away) is out of reach within the
     /// budget of `budget` internal steps.
     Unreachable {
+        /// Where the budget ran out, s.
         t: f64,
+        /// The step size there, s.
         h: f64,
+        /// The time still to go, s.
         remaining: f64,
         /// Internal steps still allowed, and allowed per call.
         left: u32,
+        /// The internal steps allowed per call.
         budget: u32,
     },
     /// An implicit method was given no Jacobian, or `I - gamma J` is singular.
-    Jacobian { t: f64 },
+    Jacobian {
+        /// When, s.
+        t: f64,
+    },
     /// The integrator was asked to step without a position (an internal
     /// error of the caller).
     NoPosition,
@@ -297,8 +327,11 @@ impl Budget {
 /// The integrator an FMU is configured with.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Solver<S: StateVector> {
+    /// Embedded Dormand-Prince 5(4) with step-size control.
     DormandPrince45(DormandPrince45<S>),
+    /// Classic Runge-Kutta 4 with a fixed step.
     Rk4(Rk4<S>),
+    /// Linearly implicit Rosenbrock 2(3), for stiff models.
     Rosenbrock23(Rosenbrock23<S>),
 }
 

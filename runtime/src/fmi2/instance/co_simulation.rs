@@ -60,6 +60,7 @@ impl<M: FmuModel> Instance<M> {
         Ok(Status::Ok)
     }
 
+    /// `fmi2GetRealStatus`: `fmi2LastSuccessfulTime`.
     pub fn get_real_status(&self, kind: i32, value: &mut f64) -> CallResult {
         match StatusKind::from_c(kind)? {
             StatusKind::LastSuccessfulTime => {
@@ -70,6 +71,7 @@ impl<M: FmuModel> Instance<M> {
         }
     }
 
+    /// `fmi2GetBooleanStatus`: `fmi2Terminated`.
     pub fn get_boolean_status(&self, kind: i32, value: &mut i32) -> CallResult {
         match StatusKind::from_c(kind)? {
             StatusKind::Terminated => {

@@ -109,6 +109,7 @@ fn admit<M: FmuModel>(
 }
 
 impl<M: FmuModel> crate::instance::Instance<M, Fmi2> {
+    /// `fmi2SetupExperiment`.
     pub fn setup_experiment(
         &mut self,
         tolerance: Option<f64>,
@@ -118,12 +119,14 @@ impl<M: FmuModel> crate::instance::Instance<M, Fmi2> {
         self.experiment("fmi2SetupExperiment", tolerance, start_time, stop_time)
     }
 
+    /// `fmi2EnterInitializationMode`.
     pub fn enter_initialization_mode(&mut self) -> CallResult {
         self.state = MachineState::InitializationMode;
         self.logger.event(|| "entered initialization mode".into());
         Ok(Status::Ok)
     }
 
+    /// `fmi2ExitInitializationMode`.
     pub fn exit_initialization_mode(&mut self) -> CallResult {
         self.initialized(match self.interface {
             Interface::CoSimulation => MachineState::StepComplete,

@@ -8,6 +8,7 @@ use crate::model::FmuModel;
 use crate::status::{CallResult, Refusal, Status};
 
 impl<M: FmuModel> Instance<M> {
+    /// `fmi2EnterEventMode`.
     pub fn enter_event_mode(&mut self) -> CallResult {
         self.state = MachineState::EventMode;
         Ok(Status::Ok)
@@ -27,6 +28,7 @@ impl<M: FmuModel> Instance<M> {
         Ok(Status::Ok)
     }
 
+    /// `fmi2EnterContinuousTimeMode`.
     pub fn enter_continuous_time_mode(&mut self) -> CallResult {
         self.state = MachineState::ContinuousTimeMode;
         Ok(Status::Ok)
@@ -43,6 +45,7 @@ impl<M: FmuModel> Instance<M> {
         Ok(Status::Ok)
     }
 
+    /// `fmi2GetEventIndicators` (the model has none).
     pub fn get_event_indicators(&self, indicators: &[f64]) -> CallResult {
         match indicators.len() {
             0 => Ok(Status::Ok),

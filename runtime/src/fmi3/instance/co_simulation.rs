@@ -29,8 +29,11 @@ use crate::status::{CallResult, Refusal, Status};
 
 /// `fmi3DoStep`'s output arguments.
 pub struct StepReport<'a> {
+    /// `eventHandlingNeeded`.
     pub event_handling_needed: &'a mut fmi3Boolean,
+    /// `terminateSimulation`.
     pub terminate_simulation: &'a mut fmi3Boolean,
+    /// `earlyReturn`.
     pub early_return: &'a mut fmi3Boolean,
     /// s
     pub last_successful_time: &'a mut f64,

@@ -33,10 +33,15 @@ pub(crate) use values::bound_indicator_vr;
 /// The importer's arguments to an instantiate function that every
 /// interface has.
 pub struct Common {
+    /// `instanceName`.
     pub instance_name: fmi3String,
+    /// `instantiationToken`.
     pub instantiation_token: fmi3String,
+    /// `loggingOn`.
     pub logging_on: fmi3Boolean,
+    /// `instanceEnvironment`, passed back to the callbacks.
     pub environment: fmi3InstanceEnvironment,
+    /// `logMessage`.
     pub log_message: Option<fmi3LogMessageCallback>,
 }
 
@@ -214,6 +219,7 @@ pub unsafe fn co_simulation_options<M: FmuModel>(
 }
 
 impl<M: FmuModel> crate::instance::Instance<M, Fmi3> {
+    /// `fmi3EnterInitializationMode`.
     pub fn enter_initialization_mode(
         &mut self,
         tolerance: Option<f64>,
@@ -231,6 +237,7 @@ impl<M: FmuModel> crate::instance::Instance<M, Fmi3> {
         Ok(status)
     }
 
+    /// `fmi3ExitInitializationMode`.
     pub fn exit_initialization_mode(&mut self) -> CallResult {
         self.initialized(match self.interface {
             Interface::CoSimulation if !self.importer.event_mode_used => MachineState::StepMode,

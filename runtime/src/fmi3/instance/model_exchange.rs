@@ -15,6 +15,7 @@ pub(crate) fn event_indicators<M: FmuModel>() -> usize {
 }
 
 impl<M: FmuModel> Instance<M> {
+    /// `fmi3EnterContinuousTimeMode`.
     pub fn enter_continuous_time_mode(&mut self) -> CallResult {
         self.state = MachineState::ContinuousTimeMode;
         Ok(Status::Ok)
@@ -31,6 +32,7 @@ impl<M: FmuModel> Instance<M> {
         Ok(Status::Ok)
     }
 
+    /// `fmi3GetEventIndicators`: the bound's indicator, if any.
     pub fn get_event_indicators3(&self, z: &mut [f64]) -> CallResult {
         let n = event_indicators::<M>();
         if z.len() != n {
@@ -45,11 +47,13 @@ impl<M: FmuModel> Instance<M> {
         Ok(Status::Ok)
     }
 
+    /// `fmi3GetNumberOfEventIndicators`.
     pub fn number_of_event_indicators(&self, n: &mut usize) -> CallResult {
         *n = event_indicators::<M>();
         Ok(Status::Ok)
     }
 
+    /// `fmi3GetNumberOfContinuousStates`.
     pub fn number_of_continuous_states(&self, n: &mut usize) -> CallResult {
         *n = <M::State as StateVector>::DIM;
         Ok(Status::Ok)
