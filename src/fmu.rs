@@ -142,12 +142,10 @@ impl FmuModel for InvertedPendulum {
     type State = State;
 
     const INFO: ModelInfo = ModelInfo {
-        version: env!("CARGO_PKG_VERSION"),
-        license: "MIT",
         units: UNITS,
         enumeration_types: &[SOLVER_TYPE],
         default_experiment: DefaultExperiment::new(0.0, 10.0, 1e-9, 1e-3),
-        ..fmu_runtime::model_info(
+        ..fmu_runtime::model_info!(
             "InvertedPendulum",
             "Nonlinear inverted pendulum on a cart (CTMS tutorial \"Inverted Pendulum: Simulink Modeling\"), integrated inside the FMU",
         )

@@ -64,8 +64,6 @@ impl FmuModel for StateFeedback {
     type State = NoStates;
 
     const INFO: ModelInfo = ModelInfo {
-        version: env!("CARGO_PKG_VERSION"),
-        license: "MIT",
         model_exchange: None,
         fmi3_model_exchange: None,
         units: &[
@@ -81,7 +79,7 @@ impl FmuModel for StateFeedback {
             si::N_S_PER_RAD,
         ],
         default_experiment: DefaultExperiment::new(0.0, 10.0, 1e-9, 1e-3),
-        ..fmu_runtime::model_info(
+        ..fmu_runtime::model_info!(
             "StateFeedback",
             "State-feedback controller F = Nbar r - K (x, v, phi, omega) of the CTMS inverted pendulum (LQR design), optionally saturated",
         )

@@ -12,7 +12,8 @@ pub type NoStates = nalgebra::SVector<f64, 0>;
 /// capability of this runtime ([`crate::capabilities`]), the log categories
 /// [`crate::LOG_CATEGORIES`], the unit `s` (of `time`) only, no enumeration
 /// types, and a default experiment from 0 to 10 s at tolerance 1e-6 in
-/// steps of 0.01 s. A model changes what differs with struct update syntax:
+/// steps of 0.01 s; no version and no license ([`model_info!`](crate::model_info!) adds the
+/// package's). A model changes what differs with struct update syntax:
 ///
 /// ```
 /// use fmu_model_description::{DefaultExperiment, ModelInfo};
@@ -44,4 +45,22 @@ pub const fn model_info(name: &'static str, description: &'static str) -> ModelI
         log_categories: crate::LOG_CATEGORIES,
         default_experiment: DefaultExperiment::new(0.0, 10.0, 1e-6, 1e-2),
     }
+}
+
+/// [`model_info()`] with the calling package's `version` and `license`, as
+/// its `Cargo.toml` declares them (read where the macro is used):
+///
+/// ```
+/// const INFO: fmu_runtime::ModelInfo = fmu_runtime::model_info!("Decay", "exponential decay");
+/// assert_eq!(INFO.version, env!("CARGO_PKG_VERSION"));
+/// ```
+#[macro_export]
+macro_rules! model_info {
+    ($name:expr, $description:expr $(,)?) => {
+        $crate::ModelInfo {
+            version: env!("CARGO_PKG_VERSION"),
+            license: env!("CARGO_PKG_LICENSE"),
+            ..$crate::model_info($name, $description)
+        }
+    };
 }

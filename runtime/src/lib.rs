@@ -14,14 +14,15 @@
 //! - [`check_declarations`], [`scalar_variables`],
 //!   [`with_model_description`] and [`with_fmi3_model_description`] for its
 //!   tests, documentation and describe binary;
-//! - [`model_info`] and [`NoStates`]: the defaults most models take;
+//! - [`model_info!`] (the function [`model_info()`] without the package's
+//!   version and license) and [`NoStates`]: the defaults most models take;
 //! - [`export_fmi2!`] and [`export_fmi3!`] for its `cdylib`.
 //!
 //! # Writing a model
 //!
 //! A model is a struct that holds its parameters, inputs and states, its
 //! variables (each declared once, with its accessors), and its equations;
-//! [`model_info`] and the trait's defaults give the rest (a model without
+//! [`model_info!`] and the trait's defaults give the rest (a model without
 //! states writes `type State = NoStates;` and no equations). The complete
 //! example, the Van der Pol oscillator of the Reference FMUs packaged by
 //! build-fmu, is `runtime/examples/vanderpol/src/lib.rs`; exponential decay
@@ -43,7 +44,7 @@
 //!
 //! impl FmuModel for Decay {
 //!     type State = Vector1<f64>;
-//!     const INFO: ModelInfo = fmu_runtime::model_info("Decay", "exponential decay");
+//!     const INFO: ModelInfo = fmu_runtime::model_info!("Decay", "exponential decay");
 //!     // Value references 1, 2, 3 (0 is time); partials by the states.
 //!     const VARIABLES: &'static [V] = &[
 //!         V::state::<0>(Sv::real("x", "the decaying quantity").start(1.0)),

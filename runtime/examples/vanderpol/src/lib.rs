@@ -15,7 +15,7 @@ use nalgebra::Vector2;
 pub struct VanDerPol {
     /// `(x0, x1)`.
     x: Vector2<f64>,
-    /// The damping `mu`.
+    /// The damping.
     mu: f64,
 }
 
@@ -26,7 +26,7 @@ impl FmuModel for VanDerPol {
 
     const INFO: ModelInfo = ModelInfo {
         default_experiment: DefaultExperiment::new(0.0, 20.0, 1e-6, 1e-2),
-        ..fmu_runtime::model_info("VanDerPol", "Van der Pol oscillator")
+        ..fmu_runtime::model_info!("VanDerPol", "Van der Pol oscillator")
     };
 
     // Value reference = position + 1 (0 is time), as in the Reference FMUs.
@@ -50,6 +50,11 @@ impl FmuModel for VanDerPol {
         ),
     ];
 
+    /// The equations (autonomous: `t` is not used).
+    fn derivatives(&self, _t: f64, x: &Vector2<f64>) -> Vector2<f64> {
+        Vector2::new(x[1], self.mu * (1.0 - x[0] * x[0]) * x[1] - x[0])
+    }
+
     fn new() -> Self {
         Self {
             x: Vector2::new(2.0, 0.0),
@@ -57,16 +62,12 @@ impl FmuModel for VanDerPol {
         }
     }
 
-    fn states(&self) -> Vector2<f64> {
-        self.x
-    }
-
     fn set_states(&mut self, x: &Vector2<f64>) {
         self.x = *x;
     }
 
-    fn derivatives(&self, _t: f64, x: &Vector2<f64>) -> Vector2<f64> {
-        Vector2::new(x[1], self.mu * (1.0 - x[0] * x[0]) * x[1] - x[0])
+    fn states(&self) -> Vector2<f64> {
+        self.x
     }
 }
 
