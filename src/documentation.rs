@@ -2,12 +2,11 @@
 //! solver options, and a plot of the tutorial's open-loop response,
 //! simulated here with the FMU's own model and integrator.
 
-use std::fmt::Write;
-
-use fmu_describe::page::{self, escape};
+use fmu_describe::page;
 use fmu_model_description::{Causality, DefaultExperiment};
 use fmu_runtime::solver::{DormandPrince45, Ode, Solver};
 use fmu_runtime::{FmuModel, scalar_variables};
+use plotters::prelude::*;
 
 use crate::fmu::InvertedPendulum;
 use crate::pendulum::{self, Parameters, State};
@@ -38,57 +37,56 @@ fn open_loop() -> Vec<(f64, f64, f64)> {
 type Trace = Vec<(f64, f64)>;
 
 /// One curve of a chart: label, colour, `(t, value)` points.
-type Series<'a> = (&'a str, &'a str, &'a [(f64, f64)]);
+type Series<'a> = (&'a str, RGBColor, &'a [(f64, f64)]);
 
-/// An SVG line chart of signals over time.
+/// The curves' colours.
+const BLUE: RGBColor = RGBColor(0x1f, 0x77, 0xb4);
+const RED: RGBColor = RGBColor(0xd6, 0x27, 0x28);
+
+/// An SVG line chart of signals over time (plotters), the first curve
+/// solid, the others dashed.
 fn svg_plot(title: &str, unit: &str, series: &[Series]) -> String {
-    let (w, h, pad) = (640.0, 220.0, 40.0);
     let all = || series.iter().flat_map(|s| s.2.iter());
     let t_max = all().map(|p| p.0).fold(0.0, f64::max).max(1e-12);
     let (lo, hi) = all().fold((f64::MAX, f64::MIN), |(lo, hi), p| {
         (lo.min(p.1), hi.max(p.1))
     });
-    let span = (hi - lo).max(1e-12);
-    let px = |t: f64| pad + (w - 2.0 * pad) * t / t_max;
-    let py = |v: f64| h - pad - (h - 2.0 * pad) * (v - lo) / span;
-    let mut curves = String::new();
-    for (k, (label, colour, points)) in series.iter().enumerate() {
-        let mut path = String::new();
-        for (i, (t, v)) in points.iter().enumerate() {
-            let _ = write!(
-                path,
-                "{}{:.1},{:.1} ",
-                if i == 0 { "M" } else { "L" },
-                px(*t),
-                py(*v)
-            );
+    let mut svg = String::new();
+    let drawn = (|| {
+        let root = SVGBackend::with_string(&mut svg, (640, 240)).into_drawing_area();
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 14))
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..t_max, lo..hi.max(lo + 1e-12))?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("t (s)")
+            .y_desc(unit)
+            .draw()?;
+        for (k, &(label, colour, points)) in series.iter().enumerate() {
+            let style = colour.stroke_width(2);
+            let points = points.iter().copied();
+            if k == 0 {
+                chart.draw_series(LineSeries::new(points, style))?
+            } else {
+                chart.draw_series(DashedLineSeries::new(points, 6, 3, style))?
+            }
+            .label(label)
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], style));
         }
-        let _ = write!(
-            curves,
-            r#"<path d="{path}" fill="none" stroke="{colour}" stroke-width="1.5" stroke-dasharray="{dash}"/>
-<text x="{lx}" y="{ly}" font-family="sans-serif" font-size="11" fill="{colour}">{label}</text>
-"#,
-            dash = if k == 0 { "none" } else { "6 3" },
-            lx = pad + 70.0,
-            ly = pad + 15.0 + 14.0 * k as f64,
-            label = escape(label),
-        );
-    }
-    format!(
-        r##"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}">
-<rect x="{pad}" y="{pad}" width="{iw}" height="{ih}" fill="none" stroke="#999"/>
-{curves}<text x="{pad}" y="25" font-family="sans-serif" font-size="14">{title}</text>
-<text x="5" y="{ylo}" font-family="sans-serif" font-size="11">{lo:.3} {unit}</text>
-<text x="5" y="{yhi}" font-family="sans-serif" font-size="11">{hi:.3} {unit}</text>
-<text x="{xr}" y="{yb}" font-family="sans-serif" font-size="11" text-anchor="end">t = {t_max} s</text>
-</svg>"##,
-        iw = w - 2.0 * pad,
-        ih = h - 2.0 * pad,
-        ylo = h - pad,
-        yhi = pad + 10.0,
-        xr = w - pad,
-        yb = h - pad + 15.0,
-    )
+        chart
+            .configure_series_labels()
+            .border_style(BLACK)
+            .background_style(WHITE)
+            .draw()?;
+        root.present()
+    })();
+    // Drawing into a String fails only on a plotters bug.
+    drawn.expect("an SVG chart drawn into memory");
+    svg
 }
 
 /// The tutorial's comparison: the deviation phi after a small impulse
@@ -208,18 +206,18 @@ fn response_sections() -> String {
 for a small impulse.</p>
 {plot_impulse}
 "#,
-        plot_x = svg_plot("cart position x", "m", &[("x", "#1f77b4", &x)]),
+        plot_x = svg_plot("cart position x", "m", &[("x", BLUE, &x)]),
         plot_theta = svg_plot(
             "pendulum angle theta (from the downward vertical)",
             "rad",
-            &[("theta", "#1f77b4", &theta)]
+            &[("theta", BLUE, &theta)]
         ),
         plot_impulse = svg_plot(
             "phi after a 0.001 N s impulse, about upright",
             "rad",
             &[
-                ("nonlinear (the FMU's equations)", "#1f77b4", &nl),
-                ("linear model (A, B at upright)", "#d62728", &lin)
+                ("nonlinear (the FMU's equations)", BLUE, &nl),
+                ("linear model (A, B at upright)", RED, &lin)
             ]
         ),
     )
