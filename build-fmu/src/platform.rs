@@ -126,7 +126,7 @@ pub fn build_library(
         "build"
     };
     cmd.current_dir(root)
-        .args([subcommand, "--release", "--lib", "-p", fmu.package]);
+        .args([subcommand, "--release", "--lib", "-p", &fmu.package]);
     if !is_host {
         cmd.args(["--target", platform.triple]);
     }
@@ -165,7 +165,7 @@ pub fn build_library(
 
 /// rustc's flags for a macOS library. The install name (LC_ID_DYLIB) is the
 /// archive's file name, relative, instead of the build path. Off a Mac,
-/// rustc drives LLVM's ld64.lld itself (named by CARGO_TARGET_<TRIPLE>_LINKER,
+/// rustc drives LLVM's ld64.lld itself (named by `CARGO_TARGET_<TRIPLE>_LINKER`,
 /// the SDK stub in SDKROOT: scripts/macos-toolchain.sh), which, unlike zig's
 /// linker, honours the list of exports rustc gives it: the FMI functions only.
 /// On a Mac, Apple's linker behind cc does the same (not tried: no Mac here).
@@ -202,11 +202,11 @@ pub fn describe_bytes(root: &Path, fmu: &FmuSpec, args: &[&str]) -> Result<Vec<u
             "--release",
             "--quiet",
             "-p",
-            fmu.package,
+            &fmu.package,
             "--features",
             "describe",
             "--bin",
-            fmu.describe,
+            &fmu.describe,
             "--",
         ])
         .args(args)
