@@ -233,6 +233,12 @@ fn a_step_that_cannot_be_finished_is_discarded_and_changes_nothing() {
         "{}",
         recs[0].message
     );
+    // The cause is the fixed step, not the tolerance (issue 17).
+    assert!(
+        recs[0].message.contains("fixedStep") && !recs[0].message.contains("tolerance"),
+        "{}",
+        recs[0].message
+    );
     assert!(
         f.serialize_now() == before,
         "a discarded step changed the FMU state"

@@ -88,7 +88,7 @@ macro_rules! fmi_lifecycle_entries {
 
         entry!($model; $debug(c, logging_on: $boolean, n: size_t, categories: *const $string) = SetDebugLogging,
             log("logging_on={logging_on:?}, categories={categories:p}"),
-            |i| boundary::set_debug_logging(i, logging_on != $false, n, categories));
+            |i| i.set_debug_logging(logging_on != $false, &boundary::strings(categories, n, "categories")?));
         entry!($model; $setup(c, tolerance_defined: $boolean, tolerance: $real, start_time: $real, stop_time_defined: $boolean, stop_time: $real) = $setup_call,
             log("tolerance_defined={tolerance_defined:?}, tolerance={tolerance:?}, start_time={start_time:?}, stop_time_defined={stop_time_defined:?}, stop_time={stop_time:?}"),
             |i| i.$setup_method(

@@ -11,7 +11,7 @@ use crate::logging::Logger;
 use crate::model::FmuModel;
 use crate::simulation::Simulation;
 use crate::simulation::values::{Phase, Scalar};
-use crate::status::{CallResult, Status};
+use crate::status::{CallResult, Refusal, Status};
 use crate::version::{Interface, State, Version};
 
 /// An FMU instance: the simulation, and what it needs to talk to its importer.
@@ -46,6 +46,14 @@ impl<M: FmuModel, V: Version> Instance<M, V> {
 
     pub(crate) fn log(&self, status: Status, message: &str) {
         self.logger.problem(status, message);
+    }
+
+    /// `SetDebugLogging`: the categories by name.
+    pub fn set_debug_logging(&mut self, logging_on: bool, categories: &[&str]) -> CallResult {
+        self.logger
+            .set_debug_logging(logging_on, categories)
+            .map_err(Refusal::error)?;
+        Ok(Status::Ok)
     }
 
     /// What the machine state allows to be set, and its name.

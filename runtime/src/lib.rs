@@ -44,10 +44,12 @@ mod c_common;
 mod declarations;
 mod fmi2;
 mod fmi3;
+mod fmu_state;
 mod input;
 mod instance;
 mod logging;
 mod model;
+mod reentry;
 mod simulation;
 mod snapshot;
 pub mod solver;
@@ -157,7 +159,9 @@ pub mod __private {
         pub use crate::fmi2::instance::instantiate;
         pub use crate::fmi2::states::Call;
         pub use crate::fmi2::{Fmi2, TYPES_PLATFORM, VERSION};
+        pub use crate::fmu_state::*;
         pub use crate::instance::Instance;
+        pub use crate::reentry::free_instance;
         pub use crate::simulation::values::Scalar;
         pub use crate::status::{CallResult, Status};
     }
@@ -171,7 +175,9 @@ pub mod __private {
         };
         pub use crate::fmi3::states::Call;
         pub use crate::fmi3::{Fmi3, VERSION};
+        pub use crate::fmu_state::*;
         pub use crate::instance::Instance;
+        pub use crate::reentry::free_instance;
         pub use crate::status::{CallResult, Status};
         pub use crate::version::Interface;
     }

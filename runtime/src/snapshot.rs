@@ -35,6 +35,7 @@
 
 use crate::model::{Access, FmuModel};
 use crate::simulation::Simulation;
+use crate::simulation::values::Scalar;
 use crate::solver::Solver;
 use crate::solver::memory::{Sink, Source};
 
@@ -308,15 +309,15 @@ pub(crate) fn decode<M: FmuModel, St: MachineCode>(
     }
     let kind = r.u8()?;
     sim.solver = Solver::read(kind, &mut r)?;
-    // The integrator stands at the FMU's time or ahead of it.
-    if let Some((t, _)) = sim.solver.position() {
-        if t < sim.time && !crate::simulation::same_time(t, sim.time) {
+    if let Some(stop) = sim.stop_time {
+        if stop < sim.start_time {
             return Err(format!(
-                "the serialized state's integrator stands at {t} s, before the FMU's time {} s",
-                sim.time
+                "the serialized state's stop time {stop} s is before its start time {} s",
+                sim.start_time
             ));
         }
     }
+    integrator_at_time(&sim)?;
     read_variables(&mut r, &mut sim.model)?;
     read_inputs(&mut r, &mut sim)?;
     if !r.bytes.is_empty() {
@@ -338,6 +339,28 @@ pub(crate) fn decode<M: FmuModel, St: MachineCode>(
     Ok((state, sim))
 }
 
+/// The FMU's time lies within the integrator's last step: it stands at the
+/// time or ahead of it (it steps past communication points), by one step at
+/// most. Written for any method through [`Solver::position`] and
+/// [`Solver::last_step_size`], so a new method needs nothing here.
+fn integrator_at_time<M: FmuModel>(sim: &Simulation<M>) -> Result<(), String> {
+    let Some((t, _)) = sim.solver.position() else {
+        return Ok(());
+    };
+    let step = sim.solver.last_step_size().unwrap_or(0.0);
+    let at_or_after = t >= sim.time || crate::simulation::same_time(t, sim.time);
+    let within = t - step <= sim.time || crate::simulation::same_time(t - step, sim.time);
+    if at_or_after && within {
+        Ok(())
+    } else {
+        Err(format!(
+            "the serialized state's FMU time {} s does not lie within the integrator's last step \
+             (it stands at {t} s after a step of {step} s)",
+            sim.time
+        ))
+    }
+}
+
 fn read_variables<M: FmuModel>(r: &mut Reader, model: &mut M) -> Result<(), String> {
     let count = r.u32()? as usize;
     let expected = settable::<M>();
@@ -351,9 +374,11 @@ fn read_variables<M: FmuModel>(r: &mut Reader, model: &mut M) -> Result<(), Stri
         let (got_vr, kind) = (r.u32()?, r.u8()?);
         match (access, kind) {
             (Access::Real { set: Some(set), .. }, 1) if got_vr == vr => {
-                set(model, r.f64("variable value")?)
+                set(model, declared::<M, _>(vr, r.f64("variable value")?)?)
             }
-            (Access::Integer { set: Some(set), .. }, 2) if got_vr == vr => set(model, r.i32()?),
+            (Access::Integer { set: Some(set), .. }, 2) if got_vr == vr => {
+                set(model, declared::<M, _>(vr, r.i32()?)?)
+            }
             _ => {
                 return Err(format!(
                     "the serialized state's variable list differs at value reference {got_vr}"
@@ -362,6 +387,19 @@ fn read_variables<M: FmuModel>(r: &mut Reader, model: &mut M) -> Result<(), Stri
         }
     }
     Ok(())
+}
+
+/// `value` of the variable `vr` if it is within its declared limits (the
+/// checks of `Set`).
+fn declared<M: FmuModel, T: Scalar>(vr: u32, value: T) -> Result<T, String> {
+    match crate::declarations::variable::<M>(vr) {
+        Some(v) => T::check(v, value, &M::INFO)
+            .map(|()| value)
+            .map_err(|e| format!("the serialized state's value is refused: {e}")),
+        None => Err(format!(
+            "the serialized state's value reference {vr} is unknown"
+        )),
+    }
 }
 
 fn read_inputs<M: FmuModel>(r: &mut Reader, sim: &mut Simulation<M>) -> Result<(), String> {

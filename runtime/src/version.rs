@@ -78,10 +78,18 @@ pub trait Version: Sized + 'static {
     fn refused(state: Self::State) -> Self::State {
         state
     }
-    /// Whether the instance is inside a call that called back into the
-    /// importer (FMI 3.0's intermediate update): it cannot be freed then.
-    fn in_callback(_state: Self::State) -> bool {
-        false
+    /// The state an instance is in while one of its calls has lent it to
+    /// the importer's callback (FMI 3.0: Intermediate Update Mode): what the
+    /// table allows there is all a call from that callback may do. `None`:
+    /// no callback of this version may call the instance (FMI 2.0).
+    const CALLBACK_STATE: Option<Self::State> = None;
+    /// `GetFMUstate`: the states it is allowed in are those an FMU state
+    /// can hold.
+    const GET_FMU_STATE: Self::Call;
+    /// Whether an instance of `interface` instantiated with `importer`'s
+    /// options can be in `state`.
+    fn possible(_state: Self::State, _interface: Interface, _importer: &Self::Importer) -> bool {
+        true
     }
 }
 

@@ -20,6 +20,7 @@ impl Version for Fmi2 {
     type Sink = sink::Fmi2Sink;
     type Importer = ();
     const PREFIX: &'static str = "fmi2";
+    const GET_FMU_STATE: Call = Call::GetFMUstate;
 }
 
 /// An FMI 2.0 instance.

@@ -45,7 +45,7 @@ pub(crate) mod instance;
 pub mod sink;
 pub mod states;
 
-use crate::version::Version;
+use crate::version::{Interface, Version};
 use c_types::{fmi3InstanceEnvironment, fmi3IntermediateUpdateCallback};
 use states::{Call, MachineState};
 
@@ -74,18 +74,26 @@ impl Version for Fmi3 {
     type Importer = Importer;
     const PREFIX: &'static str = "fmi3";
 
+    const CALLBACK_STATE: Option<MachineState> = Some(MachineState::IntermediateUpdateMode);
+    const GET_FMU_STATE: Call = Call::GetFMUState;
+
     /// FMI 3.0.2, 2.3.1: "If any function called in super state FMU State
     /// Settable returns fmi3Error, the FMU enters state Terminated" (the
-    /// error state after a caught panic stays).
+    /// error state after a caught panic stays). Intermediate Update Mode is
+    /// not in that super state: a call refused there leaves the state as it
+    /// was, and `fmi3DoStep` ends with the error when the callback returns.
     fn refused(state: MachineState) -> MachineState {
         match state {
-            MachineState::Error => MachineState::Error,
+            MachineState::Error | MachineState::IntermediateUpdateMode => state,
             _ => MachineState::Terminated,
         }
     }
 
-    fn in_callback(state: MachineState) -> bool {
-        state == MachineState::IntermediateUpdateMode
+    /// Co-Simulation enters Event Mode only with `eventModeUsed` (4.2.1).
+    fn possible(state: MachineState, interface: Interface, importer: &Importer) -> bool {
+        state != MachineState::EventMode
+            || interface == Interface::ModelExchange
+            || importer.event_mode_used
     }
 }
 

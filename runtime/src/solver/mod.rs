@@ -181,12 +181,13 @@ pub enum Failure {
     StepSizeUnderflow { t: f64, h: f64 },
     /// The budget of internal steps per call was spent at time `t` (s).
     TooManySteps { t: f64, steps: u32 },
-    /// At time `t` (s), with the step size `h` (s) the tolerance needs, the
-    /// end of the call (`remaining` s away) is out of reach within the
-    /// budget of `budget` internal steps.
+    /// At time `t` (s), with the step size `h` (s) the tolerance needs (or
+    /// RK4's `fixedStep`, when `fixed`), the end of the call (`remaining` s
+    /// away) is out of reach within the budget of `budget` internal steps.
     Unreachable {
         t: f64,
         h: f64,
+        fixed: bool,
         remaining: f64,
         /// Internal steps still allowed, and allowed per call.
         left: u32,
@@ -225,6 +226,19 @@ impl std::fmt::Display for Failure {
             Failure::Unreachable {
                 t,
                 h,
+                fixed: true,
+                remaining,
+                left,
+                budget,
+            } => write!(
+                f,
+                "at t = {t} s RK4 takes steps of fixedStep = {h:.3e} s: the {remaining:.3e} s left would take about {:.0} internal steps, more than the {left} left of the budget of {budget} per step (shorter communication steps or a larger fixedStep would do)",
+                remaining / h
+            ),
+            Failure::Unreachable {
+                t,
+                h,
+                fixed: false,
                 remaining,
                 left,
                 budget,
@@ -285,6 +299,7 @@ impl Budget {
             return Err(Failure::Unreachable {
                 t,
                 h,
+                fixed: false,
                 remaining,
                 left: self.max - self.used,
                 budget: self.max,

@@ -40,6 +40,16 @@ impl<S: StateVector> Rk4<S> {
         budget: &mut Budget,
     ) -> Result<(), Failure> {
         let (t, y) = self.position.ok_or(Failure::NoPosition)?;
+        // The fixed step makes the forecast exact from the first step; the
+        // message then names fixedStep, not the tolerance.
+        budget
+            .check_reach(t, self.h, limit)
+            .map_err(|mut failure| {
+                if let Failure::Unreachable { fixed, .. } = &mut failure {
+                    *fixed = true;
+                }
+                failure
+            })?;
         budget.spend(t)?;
         let last = reaches(t, self.h, limit);
         let h = if last { limit - t } else { self.h };

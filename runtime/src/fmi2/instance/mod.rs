@@ -14,10 +14,11 @@ use super::c_types::*;
 use super::sink::Fmi2Sink;
 use super::states::MachineState;
 use super::{Fmi2, Instance};
-use crate::boundary::{leak, string};
+use crate::boundary::string;
 use crate::declarations::with_model_description;
 use crate::logging::{Category, Logger};
 use crate::model::FmuModel;
+use crate::reentry::leak;
 use crate::status::{CallResult, Refusal, Status};
 use crate::version::Interface;
 

@@ -176,31 +176,36 @@ unsafe fn intermediate_update<M: FmuModel>(
     i.sim.show_internal(t_i);
     i.state = MachineState::IntermediateUpdateMode;
     let (mut requested, mut requested_time) = (fmi3False, t_i);
-    // SAFETY: the importer's callback, given for the life of the instance,
-    // called with its environment and two writable locals; no borrow of the
-    // instance is live now.
-    unsafe {
-        update(
-            environment,
-            t_i,
-            fmi3False,
-            fmi3True,
-            fmi3True,
-            can_return_early as fmi3Boolean,
-            &mut requested,
-            &mut requested_time,
-        )
+    // SAFETY: no borrow of the instance is live now, and the guard checks
+    // every call the callback makes against Intermediate Update Mode; the
+    // importer's callback, given for the life of the instance, is called
+    // with its environment and two writable locals.
+    let refused = unsafe {
+        h.calling_back(|| {
+            update(
+                environment,
+                t_i,
+                fmi3False,
+                fmi3True,
+                fmi3True,
+                can_return_early as fmi3Boolean,
+                &mut requested,
+                &mut requested_time,
+            )
+        })
     };
     // SAFETY: the callback has returned; as above.
     let i = unsafe { h.instance() };
-    if i.state != MachineState::IntermediateUpdateMode {
-        // A call inside the callback was refused (the instance left for
-        // Terminated): the step cannot go on.
+    if i.state == MachineState::IntermediateUpdateMode {
+        i.state = MachineState::StepMode;
+    }
+    if refused {
+        // The importer was told with fmi3Error; the step cannot go on from a
+        // callback that did not get what it asked for.
         return Err(Refusal::error(format!(
             "a call during the intermediate update at t = {t_i} s was refused; the step ends there, the FMU is as it was before the step"
         )));
     }
-    i.state = MachineState::StepMode;
     let asked = can_return_early && requested != fmi3False;
     Ok(asked.then_some(if requested_time.is_nan() {
         t_i

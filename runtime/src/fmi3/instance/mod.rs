@@ -19,10 +19,11 @@ use super::c_types::*;
 use super::sink::Fmi3Sink;
 use super::states::MachineState;
 use super::{Fmi3, Importer, Instance};
-use crate::boundary::{leak, slice, string};
+use crate::boundary::{slice, string};
 use crate::declarations::{variable, with_fmi3_model_description};
 use crate::logging::{Category, Logger, Sink};
 use crate::model::FmuModel;
+use crate::reentry::leak;
 use crate::status::{CallResult, Refusal, Status};
 use crate::version::Interface;
 
