@@ -14,7 +14,8 @@
 //!   `earlyReturnAllowed`;
 //! - a call the state does not allow inside the callback (an unregistered
 //!   variable, `fmi3DoStep`, `fmi3FreeInstance`) is refused, and the step
-//!   ends with `fmi3Error`: the FMU is as before the step, but Terminated.
+//!   ends with `fmi3Error`: the FMU is as before the step, but Terminated
+//!   (the full matrix of functions is in c_api_fmi3_reentry.rs).
 
 mod common3;
 
@@ -335,14 +336,20 @@ fn free_instance_inside_the_callback_is_refused() {
         unsafe { (PENDULUM3.functions.fmi3FreeInstance)(c) };
         fmi3OK
     });
+    pulse_run3(&f, 0, 2);
+    let before = f.serialize_now();
     f.env.take();
     statuses.lock().unwrap().1 = true;
-    pulse_run3(&f, 0, 3);
+    // Refused like any call inside: the step ends with the error (the only
+    // way the importer learns of it), the FMU as before, Terminated.
+    let (s, _) = f.do_step(2.0 * H, H);
+    assert_eq!(s, fmi3Error);
     assert_eq!(statuses.lock().unwrap().0, [fmi3OK]);
     let errors = f.errors();
-    assert_eq!(errors.len(), 1, "{errors:?}");
+    assert_eq!(errors.len(), 2, "{errors:?}");
     assert!(
         errors[0].contains("fmi3FreeInstance") && errors[0].contains("not freed"),
         "{errors:?}"
     );
+    assert!(f.serialize_now() == with_machine_state(&before, TERMINATED));
 }

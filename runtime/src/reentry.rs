@@ -157,8 +157,9 @@ pub(crate) fn leak<M: FmuModel, V: Version>(instance: Instance<M, V>) -> *mut c_
 
 /// `FreeInstance`: NULL is ignored, and so is a call while a call of this
 /// instance is running (from one of the importer's callbacks), which still
-/// uses it: logged when the instance is lent to the intermediate-update
-/// callback, silent when a running call holds it.
+/// uses it: refused like any call when the instance is lent to the
+/// intermediate-update callback (logged, and the step ends with the error),
+/// silent when a running call holds it.
 ///
 /// # Safety
 /// `c` is NULL or an instance this FMU's instantiate function of version
@@ -169,9 +170,13 @@ pub unsafe fn free_instance<M: FmuModel, V: Version>(c: *mut c_void) {
         return;
     };
     // SAFETY: the caller's contract: a live shell.
-    match unsafe { Shell::guard(shell) }.inside() {
+    let guard = unsafe { Shell::guard(shell) };
+    match guard.inside() {
         Inside::Idle => {}
         Inside::CallingBack => {
+            // Refused like any call there: the running call ends with the
+            // error (the importer learns of it only so: the function is void).
+            guard.refuse();
             // SAFETY: lent to the callback, the instance is not borrowed.
             let instance = unsafe { Shell::instance(shell) };
             instance.log(

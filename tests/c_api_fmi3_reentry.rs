@@ -1,0 +1,380 @@
+//! The re-entrancy matrix (issue 17): every FMI 3.0 function that takes an
+//! instance, called from inside the intermediate-update callback of
+//! `fmi3DoStep`, once plain and once after a refused call.
+//!
+//! FMI 3.0.2 (4.2.1, Intermediate Update Mode) allows there only
+//! `fmi3Get{VariableType}` and `fmi3GetOutputDerivatives` of the registered
+//! intermediate variables and `fmi3Set{VariableType}` of intermediate
+//! inputs (this FMU has none); a call of a type without variables that names
+//! none is empty and succeeds. Everything else is refused with fmi3Error,
+//! and a refused call changes nothing: the next call inside gets the same
+//! answer, the instance is never freed or reset under the running step,
+//! and the step then ends with fmi3Error with the FMU as before the step,
+//! Terminated (2.3.1). When every call inside was accepted, the step goes
+//! on and returns fmi3OK. Run under ASan and valgrind by scripts/hardening.
+
+mod common3;
+
+use std::ptr;
+use std::sync::{Arc, LazyLock, Mutex};
+
+use common3::*;
+use fmi3Status::*;
+
+fn api() -> &'static Fmi3Functions {
+    &PENDULUM3.functions
+}
+
+/// The registered intermediate variable, and an input, which is not.
+static X: LazyLock<u32> = LazyLock::new(|| vr3("x"));
+static F: LazyLock<u32> = LazyLock::new(|| vr3("F"));
+
+type Call = fn(fmi3Instance) -> fmi3Status;
+
+/// What Intermediate Update Mode accepts.
+const ACCEPTED: &[&str] = &[
+    "fmi3GetFloat64(x)",
+    "fmi3GetOutputDerivatives(x)",
+    "fmi3GetFloat32()",
+    "fmi3GetInt8()",
+    "fmi3GetBoolean()",
+    "fmi3GetString()",
+    "fmi3GetBinary()",
+    "fmi3GetUInt8()",
+    "fmi3GetInt16()",
+    "fmi3GetUInt16()",
+    "fmi3GetUInt32()",
+    "fmi3GetUInt64()",
+    "fmi3SetFloat32()",
+    "fmi3SetInt8()",
+    "fmi3SetUInt8()",
+    "fmi3SetInt16()",
+    "fmi3SetUInt16()",
+    "fmi3SetUInt32()",
+    "fmi3SetUInt64()",
+    "fmi3SetBoolean()",
+    "fmi3SetString()",
+    "fmi3SetBinary()",
+];
+
+/// Every function that takes an instance, with harmless arguments: all
+/// pointers valid for the counts passed.
+// SAFETY (every entry): `c` is the live instance calling back; each array
+// holds the count passed with it, each output is writable.
+fn matrix() -> Vec<(&'static str, Call)> {
+    macro_rules! empty_get {
+        ($name:literal, $f:ident, $t:ty) => {
+            ($name, |c| unsafe {
+                let mut v: [$t; 0] = [];
+                (api().$f)(c, ptr::null(), 0, v.as_mut_ptr(), 0)
+            })
+        };
+    }
+    macro_rules! empty_set {
+        ($name:literal, $f:ident) => {
+            ($name, |c| unsafe {
+                (api().$f)(c, ptr::null(), 0, ptr::null(), 0)
+            })
+        };
+    }
+    vec![
+        ("fmi3GetFloat64(x)", |c| unsafe {
+            let mut v = f64::NAN;
+            (api().fmi3GetFloat64)(c, &*X, 1, &mut v, 1)
+        }),
+        ("fmi3GetFloat64(F)", |c| unsafe {
+            let mut v = f64::NAN;
+            (api().fmi3GetFloat64)(c, &*F, 1, &mut v, 1)
+        }),
+        ("fmi3GetOutputDerivatives(x)", |c| unsafe {
+            let mut v = f64::NAN;
+            (api().fmi3GetOutputDerivatives)(c, &*X, 1, &1, &mut v, 1)
+        }),
+        ("fmi3SetFloat64(F)", |c| unsafe {
+            (api().fmi3SetFloat64)(c, &*F, 1, &1.0, 1)
+        }),
+        empty_get!("fmi3GetFloat32()", fmi3GetFloat32, f32),
+        empty_get!("fmi3GetInt8()", fmi3GetInt8, i8),
+        empty_get!("fmi3GetBoolean()", fmi3GetBoolean, u8),
+        empty_get!("fmi3GetString()", fmi3GetString, fmi3String),
+        empty_get!("fmi3GetUInt8()", fmi3GetUInt8, u8),
+        empty_get!("fmi3GetInt16()", fmi3GetInt16, i16),
+        empty_get!("fmi3GetUInt16()", fmi3GetUInt16, u16),
+        empty_get!("fmi3GetUInt32()", fmi3GetUInt32, u32),
+        empty_get!("fmi3GetUInt64()", fmi3GetUInt64, u64),
+        empty_set!("fmi3SetInt8()", fmi3SetInt8),
+        empty_set!("fmi3SetUInt8()", fmi3SetUInt8),
+        empty_set!("fmi3SetInt16()", fmi3SetInt16),
+        empty_set!("fmi3SetUInt16()", fmi3SetUInt16),
+        empty_set!("fmi3SetUInt32()", fmi3SetUInt32),
+        empty_set!("fmi3SetUInt64()", fmi3SetUInt64),
+        empty_set!("fmi3SetBoolean()", fmi3SetBoolean),
+        empty_set!("fmi3SetString()", fmi3SetString),
+        ("fmi3GetInt32(x)", |c| unsafe {
+            let mut v = 0;
+            (api().fmi3GetInt32)(c, &*X, 1, &mut v, 1)
+        }),
+        ("fmi3GetInt64(x)", |c| unsafe {
+            let mut v = 0;
+            (api().fmi3GetInt64)(c, &*X, 1, &mut v, 1)
+        }),
+        ("fmi3GetBinary()", |c| unsafe {
+            (api().fmi3GetBinary)(c, ptr::null(), 0, ptr::null_mut(), ptr::null_mut(), 0)
+        }),
+        empty_set!("fmi3SetFloat32()", fmi3SetFloat32),
+        ("fmi3SetInt32(F)", |c| unsafe {
+            (api().fmi3SetInt32)(c, &*F, 1, &1, 1)
+        }),
+        ("fmi3SetInt64(F)", |c| unsafe {
+            (api().fmi3SetInt64)(c, &*F, 1, &1, 1)
+        }),
+        ("fmi3SetBinary()", |c| unsafe {
+            (api().fmi3SetBinary)(c, ptr::null(), 0, ptr::null(), ptr::null(), 0)
+        }),
+        ("fmi3SetDebugLogging", |c| unsafe {
+            (api().fmi3SetDebugLogging)(c, fmi3True, 0, ptr::null())
+        }),
+        ("fmi3EnterInitializationMode", |c| unsafe {
+            (api().fmi3EnterInitializationMode)(c, fmi3False, 0.0, 0.0, fmi3False, 0.0)
+        }),
+        ("fmi3ExitInitializationMode", |c| unsafe {
+            (api().fmi3ExitInitializationMode)(c)
+        }),
+        ("fmi3EnterEventMode", |c| unsafe {
+            (api().fmi3EnterEventMode)(c)
+        }),
+        ("fmi3Terminate", |c| unsafe { (api().fmi3Terminate)(c) }),
+        ("fmi3Reset", |c| unsafe { (api().fmi3Reset)(c) }),
+        ("fmi3FreeInstance", |c| unsafe {
+            (api().fmi3FreeInstance)(c);
+            // No status: the instance must still be alive (checked after).
+            fmi3Error
+        }),
+        ("fmi3GetFMUState", |c| unsafe {
+            let mut st: fmi3FMUState = ptr::null_mut();
+            let s = (api().fmi3GetFMUState)(c, &mut st);
+            assert!(st.is_null(), "a refused fmi3GetFMUState made a state");
+            s
+        }),
+        ("fmi3SetFMUState", |c| unsafe {
+            (api().fmi3SetFMUState)(c, ptr::null_mut())
+        }),
+        ("fmi3FreeFMUState", |c| unsafe {
+            let mut st: fmi3FMUState = ptr::null_mut();
+            (api().fmi3FreeFMUState)(c, &mut st)
+        }),
+        ("fmi3SerializedFMUStateSize", |c| unsafe {
+            let mut n = 0;
+            (api().fmi3SerializedFMUStateSize)(c, ptr::null_mut(), &mut n)
+        }),
+        ("fmi3SerializeFMUState", |c| unsafe {
+            (api().fmi3SerializeFMUState)(c, ptr::null_mut(), ptr::null_mut(), 0)
+        }),
+        ("fmi3DeserializeFMUState", |c| unsafe {
+            let mut st: fmi3FMUState = ptr::null_mut();
+            let b = [0u8; 8];
+            (api().fmi3DeserializeFMUState)(c, b.as_ptr(), b.len(), &mut st)
+        }),
+        ("fmi3GetDirectionalDerivative", |c| unsafe {
+            let mut v = f64::NAN;
+            (api().fmi3GetDirectionalDerivative)(c, &*X, 1, &*X, 1, &1.0, 1, &mut v, 1)
+        }),
+        ("fmi3GetAdjointDerivative", |c| unsafe {
+            let mut v = f64::NAN;
+            (api().fmi3GetAdjointDerivative)(c, &*X, 1, &*X, 1, &1.0, 1, &mut v, 1)
+        }),
+        ("fmi3EnterConfigurationMode", |c| unsafe {
+            (api().fmi3EnterConfigurationMode)(c)
+        }),
+        ("fmi3ExitConfigurationMode", |c| unsafe {
+            (api().fmi3ExitConfigurationMode)(c)
+        }),
+        ("fmi3GetClock", |c| unsafe {
+            (api().fmi3GetClock)(c, ptr::null(), 0, ptr::null_mut())
+        }),
+        ("fmi3SetClock", |c| unsafe {
+            (api().fmi3SetClock)(c, ptr::null(), 0, ptr::null())
+        }),
+        ("fmi3GetNumberOfVariableDependencies", |c| unsafe {
+            let mut n = 0;
+            (api().fmi3GetNumberOfVariableDependencies)(c, *X, &mut n)
+        }),
+        ("fmi3GetVariableDependencies", |c| unsafe {
+            (api().fmi3GetVariableDependencies)(
+                c,
+                *X,
+                ptr::null_mut(),
+                ptr::null_mut(),
+                ptr::null_mut(),
+                ptr::null_mut(),
+                0,
+            )
+        }),
+        ("fmi3GetIntervalDecimal", |c| unsafe {
+            (api().fmi3GetIntervalDecimal)(c, ptr::null(), 0, ptr::null_mut(), ptr::null_mut())
+        }),
+        ("fmi3GetIntervalFraction", |c| unsafe {
+            (api().fmi3GetIntervalFraction)(
+                c,
+                ptr::null(),
+                0,
+                ptr::null_mut(),
+                ptr::null_mut(),
+                ptr::null_mut(),
+            )
+        }),
+        ("fmi3GetShiftDecimal", |c| unsafe {
+            (api().fmi3GetShiftDecimal)(c, ptr::null(), 0, ptr::null_mut())
+        }),
+        ("fmi3GetShiftFraction", |c| unsafe {
+            (api().fmi3GetShiftFraction)(c, ptr::null(), 0, ptr::null_mut(), ptr::null_mut())
+        }),
+        ("fmi3SetIntervalDecimal", |c| unsafe {
+            (api().fmi3SetIntervalDecimal)(c, ptr::null(), 0, ptr::null())
+        }),
+        ("fmi3SetIntervalFraction", |c| unsafe {
+            (api().fmi3SetIntervalFraction)(c, ptr::null(), 0, ptr::null(), ptr::null())
+        }),
+        ("fmi3SetShiftDecimal", |c| unsafe {
+            (api().fmi3SetShiftDecimal)(c, ptr::null(), 0, ptr::null())
+        }),
+        ("fmi3SetShiftFraction", |c| unsafe {
+            (api().fmi3SetShiftFraction)(c, ptr::null(), 0, ptr::null(), ptr::null())
+        }),
+        ("fmi3EvaluateDiscreteStates", |c| unsafe {
+            (api().fmi3EvaluateDiscreteStates)(c)
+        }),
+        ("fmi3UpdateDiscreteStates", |c| unsafe {
+            let (mut a, mut b, mut d, mut e, mut f, mut t) = (0, 0, 0, 0, 0, 0.0);
+            (api().fmi3UpdateDiscreteStates)(c, &mut a, &mut b, &mut d, &mut e, &mut f, &mut t)
+        }),
+        ("fmi3EnterContinuousTimeMode", |c| unsafe {
+            (api().fmi3EnterContinuousTimeMode)(c)
+        }),
+        ("fmi3CompletedIntegratorStep", |c| unsafe {
+            let (mut e, mut t) = (0, 0);
+            (api().fmi3CompletedIntegratorStep)(c, fmi3True, &mut e, &mut t)
+        }),
+        ("fmi3SetTime", |c| unsafe { (api().fmi3SetTime)(c, 0.5) }),
+        ("fmi3SetContinuousStates", |c| unsafe {
+            (api().fmi3SetContinuousStates)(c, [0.0; 4].as_ptr(), 4)
+        }),
+        ("fmi3GetContinuousStateDerivatives", |c| unsafe {
+            let mut v = [0.0; 4];
+            (api().fmi3GetContinuousStateDerivatives)(c, v.as_mut_ptr(), 4)
+        }),
+        ("fmi3GetEventIndicators", |c| unsafe {
+            let mut v = [0.0; 4];
+            (api().fmi3GetEventIndicators)(c, v.as_mut_ptr(), 0)
+        }),
+        ("fmi3GetContinuousStates", |c| unsafe {
+            let mut v = [0.0; 4];
+            (api().fmi3GetContinuousStates)(c, v.as_mut_ptr(), 4)
+        }),
+        ("fmi3GetNominalsOfContinuousStates", |c| unsafe {
+            let mut v = [0.0; 4];
+            (api().fmi3GetNominalsOfContinuousStates)(c, v.as_mut_ptr(), 4)
+        }),
+        ("fmi3GetNumberOfEventIndicators", |c| unsafe {
+            let mut n = 0;
+            (api().fmi3GetNumberOfEventIndicators)(c, &mut n)
+        }),
+        ("fmi3GetNumberOfContinuousStates", |c| unsafe {
+            let mut n = 0;
+            (api().fmi3GetNumberOfContinuousStates)(c, &mut n)
+        }),
+        ("fmi3EnterStepMode", |c| unsafe {
+            (api().fmi3EnterStepMode)(c)
+        }),
+        ("fmi3DoStep", |c| unsafe {
+            let (mut e, mut t, mut r, mut l) = (0, 0, 0, 0.0);
+            (api().fmi3DoStep)(c, 0.0, 1e-3, fmi3False, &mut e, &mut t, &mut r, &mut l)
+        }),
+        ("fmi3ActivateModelPartition", |c| unsafe {
+            (api().fmi3ActivateModelPartition)(c, 0, 0.0)
+        }),
+    ]
+}
+
+/// The statuses the calls inside the first intermediate update returned.
+type Seen = Arc<Mutex<Option<Vec<fmi3Status>>>>;
+
+/// One step of a fresh instance whose first intermediate update makes
+/// `calls`; the step's status, the statuses inside, and whether the FMU is
+/// then as before the step (Terminated after an error).
+fn step_with(calls: Vec<Call>) -> (fmi3Status, Vec<fmi3Status>, bool) {
+    let seen: Seen = Arc::default();
+    let kept = Arc::clone(&seen);
+    let mut calls = Some(calls);
+    let on_update: OnUpdate = Box::new(move |c, _| {
+        if let Some(calls) = calls.take() {
+            *kept.lock().unwrap() = Some(calls.iter().map(|call| call(c)).collect());
+        }
+        Reply::default()
+    });
+    let f = pendulum3_with(
+        "reentry",
+        CsOptions {
+            logging_on: true,
+            required: vec![*X],
+            on_update: Some(on_update),
+            ..CsOptions::default()
+        },
+    );
+    f.init();
+    let before = f.serialize_now();
+    let (status, _) = f.do_step(0.0, H);
+    let inside = seen.lock().unwrap().take().expect("no intermediate update");
+    let as_before = f.serialize_now() == with_machine_state(&before, TERMINATED);
+    // The instance is alive and usable: it steps again after a reset.
+    assert_eq!(f.reset(), fmi3OK);
+    f.init();
+    assert_eq!(f.do_step(0.0, H).0, fmi3OK, "{:?}", f.records());
+    (status, inside, as_before)
+}
+
+#[test]
+fn every_function_inside_the_intermediate_update() {
+    let refused: Call = |c| {
+        let mut v = f64::NAN;
+        // SAFETY: the live instance calling back; one value each.
+        unsafe { (api().fmi3GetFloat64)(c, &*F, 1, &mut v, 1) }
+    };
+    for (name, call) in matrix() {
+        let accepted = ACCEPTED.contains(&name);
+        let expected = if accepted { fmi3OK } else { fmi3Error };
+
+        let (step, inside, as_before) = step_with(vec![call]);
+        assert_eq!(inside, [expected], "{name} inside the callback");
+        if accepted {
+            assert_eq!(step, fmi3OK, "{name}: the step goes on");
+        } else {
+            assert_eq!(step, fmi3Error, "{name}: the step ends with the error");
+            assert!(as_before, "{name}: the FMU is not as before the step");
+        }
+
+        // After a refused call the answer is the same: nothing changed.
+        let (step, inside, as_before) = step_with(vec![refused, call, refused]);
+        assert_eq!(
+            inside,
+            [fmi3Error, expected, fmi3Error],
+            "{name} after a refused call"
+        );
+        assert_eq!(step, fmi3Error, "{name} after a refused call");
+        assert!(as_before, "{name} after a refused call: not as before");
+    }
+}
+
+/// The matrix names every function of fmi3Functions.h that takes an
+/// instance: 75 less fmi3GetVersion and the three instantiate functions.
+#[test]
+fn the_matrix_covers_every_function() {
+    let m = matrix();
+    let mut names: Vec<&str> = m
+        .iter()
+        .map(|(n, _)| n.split('(').next().unwrap())
+        .collect();
+    names.sort_unstable();
+    names.dedup();
+    assert_eq!(names.len(), 75 - 4, "{names:?}");
+}
