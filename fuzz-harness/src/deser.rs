@@ -16,7 +16,8 @@
 
 use super::*;
 
-fn prepare(f: &Fmu, stage: u8) {
+/// Brings `f` to `stage` (see the module docs).
+pub fn prepare(f: &Fmu, stage: u8) {
     // SAFETY (all calls): `f.c` is a live instance; arrays match counts.
     unsafe {
         if stage == 0 {
@@ -123,9 +124,11 @@ pub fn run(data: &[u8]) {
                 if f.is_me() {
                     let mut dx = [f64::NAN; 4];
                     if api::fmi2GetDerivatives(f.c, dx.as_mut_ptr(), 4) == fmi2OK {
-                        // The derivatives of finite states may overflow for
-                        // absurd ones, but never silently as NaN with OK.
-                        std::hint::black_box(dx);
+                        // Never a non-finite derivative with OK.
+                        assert!(
+                            dx.iter().all(|v| v.is_finite()),
+                            "fmi2GetDerivatives answered fmi2OK with {dx:?}"
+                        );
                     }
                     if let Some(t) = f.time() {
                         let s = api::fmi2SetTime(f.c, t + 1e-3);
@@ -135,6 +138,10 @@ pub fn run(data: &[u8]) {
                     }
                 } else if let Some(t) = f.time() {
                     let s = api::fmi2DoStep(f.c, t, 1e-3, fmi2False);
+                    assert!(
+                        !matches!(s, fmi2Fatal | fmi2Pending),
+                        "fmi2DoStep returned {s:?}"
+                    );
                     if s != fmi2Error {
                         f.assert_finite_outputs("fmi2DoStep after a deserialized state");
                     }

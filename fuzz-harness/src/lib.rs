@@ -140,9 +140,8 @@ pub fn fix_up(bytes: &mut [u8], fix_header: bool, fix_length: bool, fix_checksum
         return;
     }
     if fix_header {
-        bytes[..8].copy_from_slice(b"RSFMI2ST");
-        bytes[8..10].copy_from_slice(&1u16.to_le_bytes());
-        bytes[10..26].copy_from_slice(&guid_bytes());
+        // Magic, format version and GUID as a fresh state carries them.
+        bytes[..26].copy_from_slice(&fresh_header());
     }
     if fix_length {
         let n = (bytes.len() - HEADER - CHECKSUM) as u32;
@@ -153,19 +152,21 @@ pub fn fix_up(bytes: &mut [u8], fix_header: bool, fix_length: bool, fix_checksum
     }
 }
 
-/// The GUID bytes as a fresh serialized state carries them.
-pub fn guid_bytes() -> [u8; 16] {
+/// The magic, format version and GUID as a fresh serialized state carries
+/// them (the first 26 bytes).
+pub fn fresh_header() -> [u8; 26] {
     use std::sync::OnceLock;
-    static G: OnceLock<[u8; 16]> = OnceLock::new();
+    static G: OnceLock<[u8; 26]> = OnceLock::new();
     *G.get_or_init(|| {
         let f = instance(fmi2CoSimulation, false, false);
         let b = f.snapshot().unwrap();
-        b[10..26].try_into().unwrap()
+        b[..26].try_into().unwrap()
     })
 }
 
 pub mod calls;
 pub mod calls3;
 pub mod deser;
+pub mod fields;
 pub mod input;
 pub mod states;

@@ -219,6 +219,17 @@ pub unsafe fn serialize3(c: fmi3Instance, st: fmi3FMUState) -> Option<Vec<u8>> {
 }
 
 impl Session {
+    /// A session of `f` (a Model Exchange instance when `me`) with no FMU
+    /// states held.
+    pub fn new(f: Fmu3, me: bool) -> Self {
+        Self {
+            f,
+            me,
+            states: Slots::default(),
+            blob: Vec::new(),
+        }
+    }
+
     /// The current state serialized, or None where fmi3GetFMUState or the
     /// serialization is refused (only in the runtime's error state, which
     /// a refusal does not leave, so taking it changes nothing).
@@ -319,6 +330,14 @@ unsafe fn touch_strings(v: &[fmi3String]) {
     }
 }
 
+/// Asserts that the values a call answered with fmi3OK are finite.
+fn finite(what: &str, values: &[f64]) {
+    assert!(
+        values.iter().all(|v| v.is_finite()),
+        "{what} answered fmi3OK with {values:?}"
+    );
+}
+
 /// Runs one call; returns its status (None for calls checked on their own).
 fn one(s: &mut Session, op: Op, inp: &mut Input) -> Option<fmi3Status> {
     let a = api();
@@ -383,7 +402,15 @@ fn one(s: &mut Session, op: Op, inp: &mut Input) -> Option<fmi3Status> {
                 let k = Counts::read(inp);
                 let n = k.len();
                 match op {
-                    Op::GetFloat64 => k.get(c, a.fmi3GetFloat64, 0.0f64),
+                    Op::GetFloat64 => {
+                        let mut v = vec![f64::NAN; n];
+                        let r =
+                            (a.fmi3GetFloat64)(c, k.vrp(), k.nvr, mptr(&mut v, k.null_val), k.nval);
+                        if r == fmi3OK && !k.null_val {
+                            finite("fmi3GetFloat64", &v[..k.nval.min(n)]);
+                        }
+                        r
+                    }
                     Op::GetInt32 => k.get(c, a.fmi3GetInt32, 0i32),
                     Op::GetInt64 => k.get(c, a.fmi3GetInt64, 0i64),
                     Op::GetBoolean => {
@@ -543,7 +570,7 @@ fn one(s: &mut Session, op: Op, inp: &mut Input) -> Option<fmi3Status> {
                 } else {
                     a.fmi3GetAdjointDerivative
                 };
-                f(
+                let r = f(
                     c,
                     cptr(&unk, nulls & 1 != 0),
                     nu,
@@ -553,7 +580,12 @@ fn one(s: &mut Session, op: Op, inp: &mut Input) -> Option<fmi3Status> {
                     ns,
                     mptr(&mut out, nulls & 8 != 0),
                     nv,
-                )
+                );
+                // A finite seed gives finite sensitivities with OK.
+                if r == fmi3OK && seed.iter().all(|v| v.is_finite()) {
+                    finite(&format!("{op:?}"), &out);
+                }
+                r
             }
             Op::SetTime => (a.fmi3SetTime)(c, inp.time_near(|| s.time())),
             Op::CompletedIntegratorStep => {
@@ -581,13 +613,17 @@ fn one(s: &mut Session, op: Op, inp: &mut Input) -> Option<fmi3Status> {
                     k
                 };
                 let vp = mptr(&mut v, null);
-                match op {
+                let r = match op {
                     Op::SetContinuousStates => (a.fmi3SetContinuousStates)(c, vp, n),
                     Op::GetDerivatives => (a.fmi3GetContinuousStateDerivatives)(c, vp, n),
                     Op::GetEventIndicators => (a.fmi3GetEventIndicators)(c, vp, n),
                     Op::GetContinuousStates => (a.fmi3GetContinuousStates)(c, vp, n),
                     _ => (a.fmi3GetNominalsOfContinuousStates)(c, vp, n),
+                };
+                if r == fmi3OK && op != Op::SetContinuousStates && !null {
+                    finite(&format!("{op:?}"), &v);
                 }
+                r
             }
             Op::GetNumbers => {
                 let b = inp.u8();
@@ -603,8 +639,8 @@ fn one(s: &mut Session, op: Op, inp: &mut Input) -> Option<fmi3Status> {
                 let k = Counts::read(inp);
                 let orders: Vec<i32> = (0..k.vrs.len()).map(|_| inp.int64() as i32).collect();
                 let null_ord = inp.u8() & 1 != 0;
-                let mut v = vec![0.0; k.len()];
-                (a.fmi3GetOutputDerivatives)(
+                let mut v = vec![f64::NAN; k.len()];
+                let r = (a.fmi3GetOutputDerivatives)(
                     c,
                     k.vrp(),
                     if k.null_vr || !null_ord {
@@ -615,7 +651,11 @@ fn one(s: &mut Session, op: Op, inp: &mut Input) -> Option<fmi3Status> {
                     cptr(&orders, null_ord || k.null_vr),
                     mptr(&mut v, k.null_val),
                     k.nval,
-                )
+                );
+                if r == fmi3OK && !k.null_val {
+                    finite("fmi3GetOutputDerivatives", &v[..k.nval.min(v.len())]);
+                }
+                r
             }
             Op::NotOffered => not_offered(c, inp),
             Op::SetDebugLogging => {
@@ -868,7 +908,8 @@ fn after(
         fmi3OK | fmi3Warning | fmi3Discard => {
             s.assert_finite_outputs(&format!("{what} ({status:?})"))
         }
-        _ => {}
+        // Nothing in one instance can damage another: never fmi3Fatal.
+        fmi3Fatal => panic!("{what} returned fmi3Fatal"),
     }
 }
 

@@ -176,10 +176,9 @@ fn one(s: &mut Session, op: Op, inp: &mut Input) -> Option<fmi2Status> {
                     Op::GetReal => {
                         let mut v = vec![0.0f64; k];
                         let r = api::fmi2GetReal(c, p, a.n, mptr(&mut v, a.null[1]));
-                        if r == fmi2OK {
-                            // Every real the FMU hands out with OK is finite,
-                            // except the calculated ones of absurd states.
-                            std::hint::black_box(&v);
+                        if r == fmi2OK && !a.null[1] {
+                            // Every real the FMU hands out with OK is finite.
+                            finite("fmi2GetReal", &v[..a.n.min(k)]);
                         }
                         r
                     }
@@ -270,8 +269,8 @@ fn one(s: &mut Session, op: Op, inp: &mut Input) -> Option<fmi2Status> {
                 let unk: Vec<u32> = (0..nu).map(|_| inp.vr()).collect();
                 let kn: Vec<u32> = (0..nk).map(|_| inp.vr()).collect();
                 let dvk: Vec<f64> = (0..nk).map(|_| inp.real()).collect();
-                let mut dvu = vec![0.0; nu];
-                api::fmi2GetDirectionalDerivative(
+                let mut dvu = vec![f64::NAN; nu];
+                let r = api::fmi2GetDirectionalDerivative(
                     c,
                     cptr(&unk, nulls & 1 != 0),
                     nu,
@@ -279,7 +278,12 @@ fn one(s: &mut Session, op: Op, inp: &mut Input) -> Option<fmi2Status> {
                     nk,
                     cptr(&dvk, nulls & 4 != 0),
                     mptr(&mut dvu, nulls & 8 != 0),
-                )
+                );
+                // A finite seed gives finite sensitivities with OK.
+                if r == fmi2OK && dvk.iter().all(|v| v.is_finite()) {
+                    finite("fmi2GetDirectionalDerivative", &dvu);
+                }
+                r
             }
             Op::EnterEventMode => api::fmi2EnterEventMode(c),
             Op::NewDiscreteStates => {
@@ -311,13 +315,17 @@ fn one(s: &mut Session, op: Op, inp: &mut Input) -> Option<fmi2Status> {
                 let k = a.n.min(6);
                 let mut v: Vec<f64> = (0..k).map(|_| inp.real()).collect();
                 let p = mptr(&mut v, a.null[0]);
-                match op {
+                let r = match op {
                     Op::SetContinuousStates => api::fmi2SetContinuousStates(c, p, a.n),
                     Op::GetDerivatives => api::fmi2GetDerivatives(c, p, a.n),
                     Op::GetEventIndicators => api::fmi2GetEventIndicators(c, p, a.n),
                     Op::GetContinuousStates => api::fmi2GetContinuousStates(c, p, a.n),
                     _ => api::fmi2GetNominalsOfContinuousStates(c, p, a.n),
+                };
+                if r == fmi2OK && op != Op::SetContinuousStates && !a.null[0] {
+                    finite(&format!("{op:?}"), &v[..a.n.min(k)]);
                 }
+                r
             }
             Op::SetRealInputDerivatives | Op::GetRealOutputDerivatives => {
                 let a = arrays(inp, 3);
@@ -334,13 +342,17 @@ fn one(s: &mut Session, op: Op, inp: &mut Input) -> Option<fmi2Status> {
                         cptr(&v, a.null[2]),
                     )
                 } else {
-                    api::fmi2GetRealOutputDerivatives(
+                    let r = api::fmi2GetRealOutputDerivatives(
                         c,
                         cptr(&vrs, a.null[0]),
                         a.n,
                         cptr(&ord, a.null[1]),
                         mptr(&mut v, a.null[2]),
-                    )
+                    );
+                    if r == fmi2OK && !a.null[2] {
+                        finite("fmi2GetRealOutputDerivatives", &v[..a.n.min(k)]);
+                    }
+                    r
                 }
             }
             Op::Status => {
@@ -425,6 +437,14 @@ fn one(s: &mut Session, op: Op, inp: &mut Input) -> Option<fmi2Status> {
     Some(st)
 }
 
+/// Asserts that the values a call answered with fmi2OK are finite.
+fn finite(what: &str, values: &[f64]) {
+    assert!(
+        values.iter().all(|v| v.is_finite()),
+        "{what} answered fmi2OK with {values:?}"
+    );
+}
+
 pub fn run(data: &[u8]) {
     let Some((&flags, rest)) = data.split_first() else {
         return;
@@ -463,7 +483,9 @@ pub fn run(data: &[u8]) {
             fmi2OK | fmi2Warning | fmi2Discard => {
                 s.f.assert_finite_outputs(&format!("call {n} {op:?} ({status:?})"))
             }
-            _ => {}
+            // Nothing in one instance can damage another (never fmi2Fatal),
+            // and no step runs asynchronously (never fmi2Pending).
+            fmi2Fatal | fmi2Pending => panic!("call {n} {op:?} returned {status:?}"),
         }
     }
 }

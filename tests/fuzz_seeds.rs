@@ -1,0 +1,45 @@
+//! The fuzz targets' seeds (fuzz/seeds/<target>/*) replayed through the
+//! same harness functions the libFuzzer targets call (fuzz/src/), on the
+//! stable toolchain: each seed runs the target's invariants (no panic, no
+//! non-finite value with OK, no Fatal or Pending, a refusal changes
+//! nothing). The fuzzing itself needs nightly (scripts/hardening).
+
+use std::path::Path;
+
+fn replay(target: &str, run: fn(&[u8])) {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fuzz/seeds")
+        .join(target);
+    let mut seeds: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().path())
+        .collect();
+    seeds.sort();
+    assert!(!seeds.is_empty(), "no seeds in {}", dir.display());
+    for seed in seeds {
+        let data = std::fs::read(&seed).unwrap();
+        if let Err(panic) = std::panic::catch_unwind(|| run(&data)) {
+            panic!("{target}: seed {} fails: {panic:?}", seed.display());
+        }
+    }
+}
+
+#[test]
+fn deserialize_seeds() {
+    replay("deserialize", fmu_fuzz::deser::run);
+}
+
+#[test]
+fn call_sequence_seeds() {
+    replay("call_sequence", fmu_fuzz::calls::run);
+}
+
+#[test]
+fn call_sequence3_seeds() {
+    replay("call_sequence3", fmu_fuzz::calls3::run);
+}
+
+#[test]
+fn state_fields_seeds() {
+    replay("state_fields", fmu_fuzz::fields::run);
+}
