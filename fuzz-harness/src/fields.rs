@@ -277,7 +277,7 @@ fn fmi2_step(f: &Fmu, what: &str) {
         }
         assert!(x.iter().all(|v| v.is_finite()), "{what}: states {x:?}");
         let s = api::fmi2GetDerivatives(f.c, dx.as_mut_ptr(), NX);
-        assert!(matches!(s, fmi2OK | fmi2Error), "{what}: {s:?}");
+        assert!(!matches!(s, fmi2Fatal | fmi2Pending), "{what}: {s:?}");
         if s != fmi2OK {
             return;
         }
@@ -414,7 +414,7 @@ fn fmi3_step(s: &Session, what: &str) {
         }
         assert!(x.iter().all(|v| v.is_finite()), "{what}: states {x:?}");
         let r = (a.fmi3GetContinuousStateDerivatives)(c, dx.as_mut_ptr(), NX);
-        assert!(matches!(r, fmi3OK | fmi3Error), "{what}: {r:?}");
+        assert!(r != fmi3Fatal, "{what}: {r:?}");
         if r != fmi3OK {
             return;
         }

@@ -1,6 +1,6 @@
 //! Writes the checked-in seed corpus: `cargo run --example make_seeds` (from
-//! fuzz/) rewrites seeds/deserialize/*, seeds/call_sequence/* and
-//! seeds/call_sequence3/*.
+//! fuzz/) rewrites seeds/deserialize/*, seeds/call_sequence/*,
+//! seeds/call_sequence3/* and seeds/state_fields/*.
 
 use fmu_fuzz::calls::Op;
 use fmu_fuzz::calls3::{self, Op as Op3, vr3};
@@ -304,4 +304,42 @@ fn call_sequence3(c: &Path) {
     ]
     .concat();
     write(c, "misuse", &misuse);
+
+    state_fields(&root.join("state_fields"));
+}
+
+/// state_fields: every base state (version, interface, stage, and Event
+/// Mode for FMI 3.0 Co-Simulation), each with one edit and two steps after:
+/// the time to -1e300 (field 4, an interesting real), the machine state to
+/// 6 (FMI 3.0's Intermediate Update Mode), the last field negated, and
+/// field 11 moved by an ulp.
+fn state_fields(dir: &Path) {
+    let edits: [(&str, &[u8]); 4] = [
+        ("time-1e300", &[4, 0, 14]),
+        ("machine", &[0, 6]),
+        ("last-field-neg", &[255, 2]),
+        ("fixed", &[11, 3, 3]),
+    ];
+    for v3 in [0u8, 1] {
+        for me in [0u8, 1] {
+            for stage in 0..4u8 {
+                let event_modes: &[u8] = if v3 == 1 && me == 0 { &[0, 1] } else { &[0] };
+                for &ev in event_modes {
+                    let flags = v3 | (me << 1) | (stage << 2) | (ev << 4);
+                    for (name, edit) in edits {
+                        // One edit (bits 0..1 = 0), two steps (bits 2..3 = 1).
+                        let mut seed = vec![flags, 0b0100];
+                        seed.extend_from_slice(edit);
+                        let base = format!(
+                            "v{}-{}-stage{stage}{}",
+                            if v3 == 1 { 3 } else { 2 },
+                            if me == 1 { "me" } else { "cs" },
+                            if ev == 1 { "-ev" } else { "" }
+                        );
+                        write(dir, &format!("{base}-{name}"), &seed);
+                    }
+                }
+            }
+        }
+    }
 }

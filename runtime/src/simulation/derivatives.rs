@@ -9,7 +9,7 @@ use crate::declarations::{MAX_KNOWNS, derivative_vrs, knowns, variable};
 use crate::input::MAX_INPUT_ORDER;
 use crate::model::FmuModel;
 use crate::solver::StateVector;
-use crate::status::Refusal;
+use crate::status::{Refusal, Status};
 
 /// The partials of unknown `vr` with respect to the knowns, into `row`
 /// (zeros for a variable without partials).
@@ -136,7 +136,11 @@ impl<M: FmuModel> Simulation<M> {
             f(&self.model, &mut row[..n]);
             product.add_row(k, &row[..n], &columns, seed, sensitivity);
         }
-        Ok(())
+        let what = match product {
+            Product::Directional => "the directional derivatives",
+            Product::Adjoint => "the adjoint derivatives",
+        };
+        super::computed(sensitivity, what, Status::Error)
     }
 
     /// `fmi2SetRealInputDerivatives`: derivatives of continuous Real inputs,
@@ -240,6 +244,6 @@ impl<M: FmuModel> Simulation<M> {
                 _ => dot(&row[..n], &d1[..n]),
             };
         }
-        Ok(())
+        super::computed(values, "the output derivatives", Status::Error)
     }
 }

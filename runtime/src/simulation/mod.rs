@@ -16,7 +16,7 @@ use crate::declarations::{input_vrs, variable};
 use crate::input::MovingInput;
 use crate::model::{Access, FmuModel};
 use crate::solver::{Solver, StateVector};
-use crate::status::Refusal;
+use crate::status::{Refusal, Status};
 
 /// Everything an FMU state holds: what is needed to continue bit for bit.
 #[derive(Debug, Clone)]
@@ -76,6 +76,20 @@ impl std::fmt::Display for Work {
 /// The smallest relative tolerance the integrator is given: below it the
 /// error control asks for more than f64 arithmetic can deliver.
 pub const MIN_TOLERANCE: f64 = 1e-14;
+
+/// Values the FMU computed are handed out only when finite: finite but
+/// absurd states (set by the importer, or restored) can overflow them. The
+/// refusal has `status` (Model Exchange derivatives: Discard, the FMI way
+/// to ask the importer's integrator for a smaller step) and names `what`.
+pub(crate) fn computed(values: &[f64], what: &str, status: Status) -> Result<(), Refusal> {
+    match values.iter().find(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(v) => Err(Refusal {
+            status,
+            message: format!("{what}: a value computed at these states is {v} (not finite)"),
+        }),
+    }
+}
 
 /// Two times that differ by rounding only (relative 1e-12, absolute near 0).
 pub fn same_time(a: f64, b: f64) -> bool {
@@ -214,7 +228,7 @@ impl<M: FmuModel> Simulation<M> {
         Self::check_nx(dx.len())?;
         let m = &self.model;
         dx.copy_from_slice(m.derivatives(self.time, &m.states()).as_slice());
-        Ok(())
+        computed(dx, "the state derivatives", Status::Discard)
     }
 
     /// Every state has nominal 1 (the tolerance is absolute and relative alike).

@@ -78,6 +78,12 @@ impl<M: FmuModel> Simulation<M> {
                 (0, None) => T::time(self.time).ok_or_else(|| unknown(vr, T::KIND))?,
                 _ => return Err(unknown(vr, T::KIND)),
             };
+            if !out.is_finite_value() {
+                return Err(Refusal::error(format!(
+                    "{} is not finite at these states",
+                    variable::<M>(vr).map_or("time", |v| v.meta.name)
+                )));
+            }
         }
         Ok(())
     }
@@ -151,6 +157,8 @@ pub trait Scalar: Copy {
     fn check<M>(v: &Variable<M>, value: Self, info: &ModelInfo) -> Result<(), String>;
     /// Same value, bit for bit (so that -0.0 and NaN payloads count as changes).
     fn same(self, other: Self) -> bool;
+    /// Whether the value may be handed out (a computed Real may overflow).
+    fn is_finite_value(self) -> bool;
 }
 
 /// [`Scalar::KIND`] and [`Scalar::accessors`] of `$ty`, read and written
@@ -187,6 +195,9 @@ impl Scalar for f64 {
     fn same(self, other: f64) -> bool {
         self.to_bits() == other.to_bits()
     }
+    fn is_finite_value(self) -> bool {
+        self.is_finite()
+    }
 }
 
 impl Scalar for i32 {
@@ -218,5 +229,8 @@ impl Scalar for i32 {
     }
     fn same(self, other: i32) -> bool {
         self == other
+    }
+    fn is_finite_value(self) -> bool {
+        true
     }
 }
