@@ -16,12 +16,20 @@ fn replay(target: &str, run: fn(&[u8])) {
         .collect();
     seeds.sort();
     assert!(!seeds.is_empty(), "no seeds in {}", dir.display());
-    for seed in seeds {
-        let data = std::fs::read(&seed).unwrap();
-        if let Err(panic) = std::panic::catch_unwind(|| run(&data)) {
-            panic!("{target}: seed {} fails: {panic:?}", seed.display());
-        }
-    }
+    let failing: Vec<String> = seeds
+        .iter()
+        .filter(|seed| {
+            let data = std::fs::read(seed).unwrap();
+            std::panic::catch_unwind(|| run(&data)).is_err()
+        })
+        .map(|seed| seed.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert!(
+        failing.is_empty(),
+        "{target}: {} of {} seeds fail (the panics are printed above): {failing:?}",
+        failing.len(),
+        seeds.len()
+    );
 }
 
 #[test]

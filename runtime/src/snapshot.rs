@@ -301,10 +301,13 @@ pub(crate) fn decode<M: FmuModel, St: MachineCode>(
     sim.tolerance = r.f64("tolerance")?;
     sim.last_successful_time = r.f64("last successful time")?;
     sim.terminated = terminated;
-    if sim.tolerance <= 0.0 {
+    // What the experiment's setup accepts (it raises smaller ones).
+    let tolerances = crate::simulation::MIN_TOLERANCE..1.0;
+    if !tolerances.contains(&sim.tolerance) {
         return Err(format!(
-            "the serialized state's tolerance {} is not > 0",
-            sim.tolerance
+            "the serialized state's tolerance {} is outside [{:e}, 1)",
+            sim.tolerance,
+            crate::simulation::MIN_TOLERANCE
         ));
     }
     let kind = r.u8()?;
