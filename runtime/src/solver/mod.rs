@@ -208,14 +208,16 @@ pub enum Failure {
         /// The steps taken.
         steps: u32,
     },
-    /// At time `t` (s), with the step size `h` (s) the tolerance needs, the
-    /// end of the call (`remaining` s away) is out of reach within the
-    /// budget of `budget` internal steps.
+    /// At time `t` (s), with the step size `h` (s) the tolerance needs (or
+    /// RK4's `fixedStep`, when `fixed`), the end of the call (`remaining` s
+    /// away) is out of reach within the budget of `budget` internal steps.
     Unreachable {
         /// Where the budget ran out, s.
         t: f64,
         /// The step size there, s.
         h: f64,
+        /// Whether `h` is RK4's `fixedStep` rather than the tolerance's.
+        fixed: bool,
         /// The time still to go, s.
         remaining: f64,
         /// Internal steps still allowed, and allowed per call.
@@ -259,6 +261,19 @@ impl std::fmt::Display for Failure {
             Failure::Unreachable {
                 t,
                 h,
+                fixed: true,
+                remaining,
+                left,
+                budget,
+            } => write!(
+                f,
+                "at t = {t} s RK4 takes steps of fixedStep = {h:.3e} s: the {remaining:.3e} s left would take about {:.0} internal steps, more than the {left} left of the budget of {budget} per step (shorter communication steps or a larger fixedStep would do)",
+                remaining / h
+            ),
+            Failure::Unreachable {
+                t,
+                h,
+                fixed: false,
                 remaining,
                 left,
                 budget,
@@ -319,6 +334,7 @@ impl Budget {
             return Err(Failure::Unreachable {
                 t,
                 h,
+                fixed: false,
                 remaining,
                 left: self.max - self.used,
                 budget: self.max,
