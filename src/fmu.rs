@@ -164,8 +164,12 @@ impl FmuModel for InvertedPendulum {
     };
 
     // The derivative declarations come in the order of the state vector
-    // (v = der(x), a = der(v), omega = der(theta), alpha = der(omega)): that
-    // order is the order of the continuous states in Model Exchange.
+    // (der(x), a = der(v), der(theta), alpha = der(omega)): that order is the
+    // order of the continuous states in Model Exchange. Each derivative is a
+    // variable of its own (initial calculated), not the state v or omega it
+    // equals: every importer's rule for InitialUnknowns then gives the same
+    // set (fmusim's counts every derivative, fmpy's and the standard's only
+    // the calculated ones), as in the Reference FMUs.
     // Knowns of the partials: the states x, v, theta, omega, then the input F.
     const VARIABLES: &'static [V] = &[
         V::real(
@@ -179,11 +183,20 @@ impl FmuModel for InvertedPendulum {
                 .unit("m")
                 .depends_on(&["x"]),
         ),
-        V::state::<XD>(
-            Sv::real("v", "cart velocity (state, derivative of x)")
-                .start(0.0)
+        V::real(
+            Sv::real("der(x)", "derivative of x: the cart velocity v")
+                .calculated()
                 .unit("m/s")
                 .derivative_of("x")
+                .depends_on(&["v"]),
+            |s| s.x[XD],
+            None,
+        )
+        .with_partials(|_, d| d[XD] = 1.0),
+        V::state::<XD>(
+            Sv::real("v", "cart velocity (state)")
+                .start(0.0)
+                .unit("m/s")
                 .depends_on(&["v"]),
         ),
         V::real(
@@ -203,12 +216,22 @@ impl FmuModel for InvertedPendulum {
                 .display_unit("deg")
                 .depends_on(&["theta"]),
         ),
-        V::state::<THD>(
-            Sv::real("omega", "angular velocity (state, derivative of theta)")
-                .start(0.0)
+        V::real(
+            Sv::real("der(theta)", "derivative of theta: the angular velocity omega")
+                .calculated()
                 .unit("rad/s")
                 .display_unit("deg/s")
                 .derivative_of("theta")
+                .depends_on(&["omega"]),
+            |s| s.x[THD],
+            None,
+        )
+        .with_partials(|_, d| d[THD] = 1.0),
+        V::state::<THD>(
+            Sv::real("omega", "angular velocity (state)")
+                .start(0.0)
+                .unit("rad/s")
+                .display_unit("deg/s")
                 .depends_on(&["omega"]),
         ),
         V::real(
@@ -400,8 +423,25 @@ mod tests {
             .map(|v| v.name)
             .collect();
         for n in [
-            "time", "F", "x", "v", "theta", "omega", "phi", "a", "alpha", "N", "P", "M", "m", "b",
-            "l", "I", "g",
+            "time",
+            "F",
+            "x",
+            "v",
+            "theta",
+            "omega",
+            "phi",
+            "a",
+            "alpha",
+            "N",
+            "P",
+            "M",
+            "m",
+            "b",
+            "l",
+            "I",
+            "g",
+            "der(x)",
+            "der(theta)",
         ] {
             assert!(names.contains(&n), "{n}");
         }

@@ -151,6 +151,7 @@ fn derivative_problems(md: &ModelDescription, v: &ScalarVariable, problems: &mut
     let Some(state) = v.derivative() else {
         return;
     };
+    calculated_derivative_problems(v, v.effective_initial(), problems);
     let ok = md.variables.iter().any(|s| {
         s.name == state
             && matches!(s.ty, Type::Real { .. })
@@ -159,6 +160,26 @@ fn derivative_problems(md: &ModelDescription, v: &ScalarVariable, problems: &mut
     if !ok {
         problems.push(format!(
             "{}: derivative of {state:?}, which is not a continuous Real",
+            v.name
+        ));
+    }
+}
+
+/// A state derivative is an unknown at initialization (`initial` approx or
+/// calculated), never a state with `initial="exact"`. The standard lists
+/// only the approx or calculated derivatives among the initial unknowns
+/// (FMI 2.0.5 section 2.2.8, FMI 3.0.2 section 2.4.8), while fmusim (fmi-rs)
+/// expects every derivative there: a derivative that is itself an exact
+/// state (v = der(x)) makes the two disagree. The project's choice, as the
+/// Reference FMUs do: a variable `der(x)` of its own, so both rules agree.
+pub(crate) fn calculated_derivative_problems(
+    v: &ScalarVariable,
+    initial: Option<Initial>,
+    problems: &mut Vec<String>,
+) {
+    if !matches!(initial, Some(Initial::Approx | Initial::Calculated)) {
+        problems.push(format!(
+            "{}: a state derivative must have initial approx or calculated (declare der(state) as a variable of its own)",
             v.name
         ));
     }

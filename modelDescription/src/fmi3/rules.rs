@@ -8,8 +8,8 @@ use std::collections::HashSet;
 
 use super::{Float64Type, Fmi3Description, effective_initial};
 use crate::rules::{
-    combination_allowed, independent_problems, initial_problems, model_identifier_problems,
-    name_problems, type_problems, verdict,
+    calculated_derivative_problems, combination_allowed, independent_problems, initial_problems,
+    model_identifier_problems, name_problems, type_problems, verdict,
 };
 use crate::{Causality, Initial, ModelInfo, ScalarVariable, Type, Variability};
 
@@ -250,6 +250,7 @@ fn derivative_problems(md: &Fmi3Description, v: &ScalarVariable, problems: &mut 
     let Some(state) = v.derivative() else {
         return;
     };
+    calculated_derivative_problems(v, effective_initial(v), problems);
     if v.variability != Variability::Continuous {
         problems.push(format!(
             "{name}: a state derivative must be continuous (section 2.4.8)"

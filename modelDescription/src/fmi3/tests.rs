@@ -118,18 +118,19 @@ fn fixture() -> ModelInfo {
 // Value references of the fixture.
 const U: u32 = 1;
 const X: u32 = 2;
-const V: u32 = 3;
-const A: u32 = 4;
-const Y: u32 = 5;
-const K: u32 = 6;
-const KT: u32 = 7;
-const MODE_VR: u32 = 8;
-const N: u32 = 9;
-const MARGIN: u32 = 10;
+const DX: u32 = 3;
+const V: u32 = 4;
+const A: u32 = 5;
+const Y: u32 = 6;
+const K: u32 = 7;
+const KT: u32 = 8;
+const MODE_VR: u32 = 9;
+const N: u32 = 10;
+const MARGIN: u32 = 11;
 
-/// A description that follows every rule: two states (x, v = der(x)), an
-/// input, outputs, a fixed and a tunable parameter, an enumeration, an
-/// integer, and one event indicator.
+/// A description that follows every rule: two states (x, v) and their
+/// derivatives (der(x), a), an input, outputs, a fixed and a tunable
+/// parameter, an enumeration, an integer, and one event indicator.
 fn variables() -> Vec<Sv> {
     vec![
         Sv::time(),
@@ -140,8 +141,11 @@ fn variables() -> Vec<Sv> {
             .start(1.0)
             .unit("m")
             .depends_on(&["x"]),
-        Sv::real("v", "velocity")
+        Sv::real("der(x)", "velocity")
+            .calculated()
             .derivative_of("x")
+            .depends_on(&["v"]),
+        Sv::real("v", "velocity")
             .output()
             .exact()
             .start(0.0)
@@ -665,6 +669,28 @@ fn derivatives_name_another_continuous_float64_state() {
     );
 }
 
+/// The project's rule (rules::calculated_derivative_problems): a state
+/// derivative is no exact state, in FMI 3.0 and FMI 2.0 alike, so that
+/// fmusim's and the standard's initial unknowns agree.
+#[test]
+fn a_state_derivative_is_calculated_never_an_exact_state() {
+    let exact = Sv::real("der(x)", "")
+        .output()
+        .exact()
+        .start(0.0)
+        .derivative_of("x")
+        .depends_on(&["v"]);
+    let needle = "der(x): a state derivative must have initial approx or calculated";
+    replaced_fails(DX, exact, needle);
+    let vars = replaced(DX, exact);
+    let fmi2 = ModelDescription {
+        info: &fixture(),
+        variables: &vars,
+    };
+    let e = fmi2.check().unwrap_err();
+    assert!(e.contains(needle), "{e}");
+}
+
 #[test]
 fn a_state_has_one_derivative_and_is_a_local_or_an_output() {
     replaced_fails(
@@ -739,7 +765,7 @@ fn outputs_derivatives_and_event_indicators_are_listed_by_value_reference() {
     assert_eq!(vrs(&ms.outputs), [X, V, Y], "every output, only outputs");
     assert_eq!(
         vrs(&ms.continuous_state_derivatives),
-        [V, A],
+        [DX, A],
         "every derivative"
     );
     assert_eq!(
@@ -758,16 +784,17 @@ fn outputs_derivatives_and_event_indicators_are_listed_by_value_reference() {
 #[test]
 fn initial_unknowns_are_the_sets_of_the_standard() {
     // Calculated outputs (y), calculated parameters (none here), states and
-    // derivatives that are approx or calculated (a); never an event indicator.
+    // derivatives that are approx or calculated (der(x), a); never an event
+    // indicator.
     let ms = structure(&variables(), &indicators());
-    assert_eq!(vrs(&ms.initial_unknowns), [A, Y]);
+    assert_eq!(vrs(&ms.initial_unknowns), [DX, A, Y]);
     let mut vars = variables();
     vars[N as usize] = Sv::integer("n", "")
         .causality(Causality::CalculatedParameter)
         .variability(Variability::Fixed);
     vars[X as usize] = Sv::real("x", "").output().depends_on(&["x"]).calculated();
     let ms = structure(&vars, &indicators());
-    assert_eq!(vrs(&ms.initial_unknowns), [X, A, Y, N]);
+    assert_eq!(vrs(&ms.initial_unknowns), [X, DX, A, Y, N]);
 }
 
 #[test]
@@ -809,8 +836,15 @@ fn initial_dependencies_are_knowns_of_initialization_mode() {
             .depends_on(&["x"]),
     );
     let ms = structure(&vars, &indicators());
-    assert_eq!(vrs(&ms.initial_unknowns), [X, A, Y]);
-    assert!(ms.initial_unknowns.iter().all(|u| u.dependencies.is_none()));
+    assert_eq!(vrs(&ms.initial_unknowns), [X, DX, A, Y]);
+    for vr in [X, A, Y] {
+        assert_eq!(deps(&ms.initial_unknowns, vr), None, "{vr}");
+    }
+    assert_eq!(
+        deps(&ms.initial_unknowns, DX),
+        Some(vec![V, K, KT, MODE_VR, N]),
+        "v and the parameters are still exact"
+    );
 }
 
 // ---- the token
@@ -1062,7 +1096,7 @@ fn variables_are_written_as_fmi3_types() {
             .find(|(_, _, a)| attr(a, "name") == Some(name))
             .unwrap()
     };
-    assert_eq!(vars.len(), 11);
+    assert_eq!(vars.len(), 12);
     for (i, (_, _, a)) in vars.iter().enumerate() {
         assert_eq!(attr(a, "valueReference"), Some(i.to_string().as_str()));
     }
@@ -1076,7 +1110,7 @@ fn variables_are_written_as_fmi3_types() {
     assert_eq!(attr(&mode.2, "declaredType"), Some("Mode"));
     // derivative: the value reference of the state.
     assert_eq!(
-        attr(&by_name("v").2, "derivative"),
+        attr(&by_name("der(x)").2, "derivative"),
         Some(X.to_string().as_str())
     );
     assert_eq!(
