@@ -19,13 +19,13 @@ checkers that can be had here.
   cross-check rules' CSV appendix (quoted names, C float literals, monotonic time, <= 1 MB)
   on every CSV.
 * fmu_manipulation_toolbox's checker (`fmutool -check`: the FMI XSD and its semantic
-  checks), when it is installed: the environment variable FMUTOOL names the executable, or
-  `fmutool` is on PATH.  It is not in requirements.txt, so without it those tests skip.
+  checks): pinned in requirements.txt and imported plainly, so a venv without it fails
+  rather than skips; run as `python -m fmu_manipulation_toolbox.cli.fmutool` with this
+  interpreter, or the executable the environment variable FMUTOOL names.
 """
 
 from __future__ import annotations
 
-import importlib.util
 import io
 import os
 import re
@@ -38,6 +38,7 @@ import zipfile
 from pathlib import Path
 
 import fmpy
+import fmu_manipulation_toolbox.cli.fmutool
 import numpy as np
 import pytest
 from fmpy import read_model_description
@@ -548,16 +549,14 @@ def test_fmpy_cross_check_report_is_green(xc_dirs, tmp_path):
         pytest.fail(f"fmpy's cross-check report is not green: {failing}; {why}")
 
 
-# ---- fmu_manipulation_toolbox (fmutool -check), when installed -------------------------------
+# ---- fmu_manipulation_toolbox (fmutool -check) --------------------------------------------
 
 
 def _fmutool() -> list[str]:
-    exe = os.environ.get("FMUTOOL") or shutil.which("fmutool")
+    exe = os.environ.get("FMUTOOL")
     if exe:
         return [exe]
-    if importlib.util.find_spec("fmu_manipulation_toolbox") is None:
-        pytest.skip("fmu_manipulation_toolbox not installed (set FMUTOOL to its fmutool)")
-    return [sys.executable, "-m", "fmu_manipulation_toolbox"]
+    return [sys.executable, "-m", fmu_manipulation_toolbox.cli.fmutool.__name__]
 
 
 def _fmutool_check(fmu: Path):
@@ -578,7 +577,6 @@ def test_fmutool_check_passes(pendulum, controller, container):
 
 def test_fmutool_check_catches_a_broken_fmu(pendulum, tmp_path):
     """Negative control: a second variable named F (a duplicate name and a second input)."""
-    _fmutool()
     broken = tmp_path / "Broken.fmu"
     with (
         zipfile.ZipFile(pendulum) as src,

@@ -16,6 +16,7 @@ import math
 
 import numpy as np
 import pytest
+from distributed import Client
 
 from pendulum_fmu import paths
 from pendulum_fmu import sweep as S
@@ -48,9 +49,6 @@ def _cases():
 
 @pytest.fixture(scope="module")
 def client(fmu_file):
-    pytest.importorskip("distributed")
-    from distributed import Client
-
     problem = paths.missing(paths.pendulum_fmu(), paths.controller_fmu())
     if problem:
         pytest.fail(problem, pytrace=False)

@@ -27,11 +27,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from distributed import Client
 
 from pendulum_fmu import paths
 from pendulum_fmu import sweep as S
-
-distributed = pytest.importorskip("distributed")
 
 BIN = Path(sys.executable).parent
 METRIC_KEYS = sorted(set(S.METRICS["closed"]))
@@ -156,7 +155,6 @@ def test_sweep_survives_lost_and_added_workers(processes, tmp_path, figures):
     problem = paths.missing(paths.pendulum_fmu(), paths.controller_fmu())
     if problem:
         pytest.fail(problem, pytrace=False)
-    from distributed import Client
 
     sched_file = tmp_path / "scheduler.json"
     processes.start(
