@@ -6,11 +6,20 @@
 #   fmi-sim 0.7.0 (rust-fmi's simulator)        cargo install --locked, needs libclang-dev
 #   FMU Compliance Checker (fmuCheck.linux64)   built offline from tests/importers/thirdparty/
 #                                               with cmake and a C++ compiler (apt-get)
+#   fmusim 0.8.0 (the Modelica Association's    built offline by build-fmusim.sh from the
+#     simulator and validator)                  project's shared/thirdparty/ beside the clone
+#                                               (../shared/thirdparty, or $SHARED_THIRDPARTY),
+#                                               with cmake, make, a C compiler and cargo
 #
 # The slow builds are cached outside the clone, so that they survive clean clones:
 #   ${XDG_CACHE_HOME:-$HOME/.cache}/inverted-pendulum-fmu/fmi-sim-0.7.0-O0/bin/fmi-sim
 #   ${XDG_CACHE_HOME:-$HOME/.cache}/inverted-pendulum-fmu/fmucheck-<key>/fmuCheck.linux64
-# where <key> is a hash of the vendored checker sources (a change rebuilds it).
+#   ${XDG_CACHE_HOME:-$HOME/.cache}/inverted-pendulum-fmu/fmusim-0.8.0-<key>/fmusim
+# where <key> is a hash of the sources and the build script (a change rebuilds it).
+# fmusim's sources (3.5 MB: fmusim and fmi-rs with a one-line fix, SUNDIALS, libxml2) stay in
+# shared/thirdparty/ rather than in the repository: CI has shared/ beside the clone, and the
+# cache key is taken from them, so the repository carries no second copy to keep in step.
+# fmusim takes 3 to 10 minutes to build on 2 cores (its crates from crates.io).
 # fmi-sim is built at opt-level 0 (and no debug info): its dependencies (arrow) then cost
 # about 330 s of CPU instead of about 1250 s at cargo install's default opt-level 3, a
 # few minutes on 2 cores, and the short runs the tests make stay well under a second each
@@ -23,19 +32,25 @@
 #
 # usage: scripts/importers-toolchain.sh [--check]   (--check: install and build nothing)
 #
+# Exit status 3 when a build failed although its tools are there (scripts/test
+# then fails): a skip is only for a machine that cannot have the tools.
+#
 # stdout: for each tool that is there, the lines for the tests (scripts/test
 # exports them): FMU_REQUIRE_ECOS=1; FMI_SIM=<path> FMU_REQUIRE_FMI_SIM=1;
-# FMUCHECK=<path> FMU_REQUIRE_FMUCHECK=1. A FMU_REQUIRE_* flag turns the
-# test's skip into a failure. Exit status 0 when all three are there;
+# FMUCHECK=<path> FMU_REQUIRE_FMUCHECK=1; FMUSIM=<path> FMU_REQUIRE_FMUSIM=1.
+# A FMU_REQUIRE_* flag turns the test's skip into a failure. Exit status 0
+# when all four are there;
 # otherwise non-zero, after a loud message naming what is missing (the tests
 # of the missing tool then skip with a loud reason).
 set -uo pipefail
 
 FMI_SIM_VERSION=0.7.0
+FMUSIM_VERSION=0.8.0
 TOOL=importers-toolchain
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 # shellcheck source=scripts/toolchain-lib.sh
 source "$here/toolchain-lib.sh"  # parses the arguments too
+failed=()  # builds that failed although their tools are there: the test command fails
 thirdparty="$here/../tests/importers/thirdparty"
 cache="${XDG_CACHE_HOME:-$HOME/.cache}/inverted-pendulum-fmu"
 
@@ -80,7 +95,7 @@ else
         say "fmi-sim $FMI_SIM_VERSION: built in $((SECONDS - t0)) s ($fmi_sim)"
     else
         say "cargo install fmi-sim failed:"; tail -n 15 "$log" | sed 's/^/    /' >&2
-        missing+=("fmi-sim $FMI_SIM_VERSION (cargo install failed)")
+        failed+=("fmi-sim $FMI_SIM_VERSION (cargo install failed)")
     fi
     rm -f "$log"
 fi
@@ -111,15 +126,59 @@ else
     if fmucheck_ok; then
         say "FMU Compliance Checker: built in $((SECONDS - t0)) s ($fmucheck)"
     else
-        missing+=("FMU Compliance Checker (the build failed)")
+        failed+=("FMU Compliance Checker (the build failed)")
     fi
 fi
 fmucheck_ok && printf 'FMUCHECK=%s\nFMU_REQUIRE_FMUCHECK=1\n' "$fmucheck"
 
+# ---- fmusim -----------------------------------------------------------------------
+shared_thirdparty="${SHARED_THIRDPARTY:-$here/../../shared/thirdparty}"
+fmusim_sources=("$shared_thirdparty/build-fmusim.sh" "$shared_thirdparty/fmusim-$FMUSIM_VERSION-src.tar.gz"
+                "$shared_thirdparty"/sundials-*.tar.gz "$shared_thirdparty"/libxml2-*.tar.gz)
+fmusim=""
+if ls "${fmusim_sources[@]}" >/dev/null 2>&1; then
+    key=$(cat "${fmusim_sources[@]}" | sha256sum | cut -c1-16)
+    fmusim="$cache/fmusim-$FMUSIM_VERSION-$key/fmusim"
+fi
+fmusim_ok() { [ -n "$fmusim" ] && [ -x "$fmusim" ] && [[ $("$fmusim" --version 2>&1) == *"$FMUSIM_VERSION"* ]]; }
+fmusim_tools_ok() { command -v cmake >/dev/null && command -v make >/dev/null && command -v cc >/dev/null; }
+if [ -z "$fmusim" ]; then
+    missing+=("fmusim $FMUSIM_VERSION: its sources are not in $shared_thirdparty (the project's shared/thirdparty/ beside the clone; or set SHARED_THIRDPARTY)")
+elif fmusim_ok; then
+    say "fmusim $FMUSIM_VERSION: cached ($fmusim)"
+elif $check_only; then
+    say "--check: fmusim $FMUSIM_VERSION is not built; not building it"
+    missing+=("fmusim $FMUSIM_VERSION")
+elif ! command -v cargo >/dev/null 2>&1; then
+    missing+=("fmusim $FMUSIM_VERSION (no cargo)")
+elif ! { fmusim_tools_ok || { apt_install cmake build-essential && fmusim_tools_ok; }; }; then
+    missing+=("fmusim $FMUSIM_VERSION: its build needs cmake, make and a C compiler (Debian packages cmake, build-essential)")
+else
+    say "building fmusim $FMUSIM_VERSION from $shared_thirdparty (3 to 10 minutes)"
+    t0=$SECONDS
+    out=$(mktemp -d)
+    if bash "$shared_thirdparty/build-fmusim.sh" "$out" >&2 && [ -x "$out/fmusim" ]; then
+        mkdir -p "$(dirname "$fmusim")" && mv "$out/fmusim" "$fmusim"
+    fi
+    rm -rf "$out"
+    if fmusim_ok; then
+        say "fmusim $FMUSIM_VERSION: built in $((SECONDS - t0)) s ($fmusim)"
+    else
+        failed+=("fmusim $FMUSIM_VERSION (the build failed)")
+    fi
+fi
+fmusim_ok && printf 'FMUSIM=%s\nFMU_REQUIRE_FMUSIM=1\n' "$fmusim"
+
 # ---- verdict ----------------------------------------------------------------
-if [ ${#missing[@]} -eq 0 ]; then
-    say "OK: Ecos, fmi-sim and the FMU Compliance Checker are there"
+if [ ${#missing[@]} -eq 0 ] && [ ${#failed[@]} -eq 0 ]; then
+    say "OK: Ecos, fmi-sim, the FMU Compliance Checker and fmusim are there"
     exit 0
 fi
-report_missing "The tests of the missing importers will be skipped."
+[ ${#missing[@]} -eq 0 ] || report_missing "The tests of the missing importers will be skipped."
+if [ ${#failed[@]} -gt 0 ]; then
+    missing=("${failed[@]}")
+    TOOL="$TOOL: BUILD FAILED" report_missing \
+        "The build tools are there, so this is a failure, not a skip (see the build's log above)."
+    exit 3
+fi
 exit 1

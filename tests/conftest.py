@@ -5,10 +5,14 @@ The FMU under test is target/fmu/InvertedPendulum.fmu (build it with
 INVERTED_PENDULUM_FMU (pendulum_fmu.paths).  Every FMU instance of the test process logs
 to pendulum_fmu.fmu.LOGBOOK, so that a test can read what the FMU said.  Measured figures
 (errors, drifts) are collected with the `figures` fixture and printed in the terminal
-summary.
+summary.  With RUN_REPORT set (scripts/test), the outcomes per test file are written to
+$RUN_REPORT/pytest.tsv for the table of what ran.
 """
 
 from __future__ import annotations
+
+import os
+from pathlib import Path
 
 import pytest
 
@@ -73,7 +77,32 @@ def figures(request):
     return Figures(request.node.nodeid)
 
 
+def _write_outcomes(stats, path: Path):
+    """Per test file: passed, failed, skipped, errors, and the first skip's reason (for the
+    table of what ran that scripts/test prints at its end)."""
+    files: dict[str, dict] = {}
+    for outcome in ("passed", "failed", "skipped", "error"):
+        for r in stats.get(outcome, []):
+            nodeid = getattr(r, "nodeid", "") or ""
+            f = files.setdefault(nodeid.split("::")[0] or "(collection)", dict.fromkeys(_KINDS, 0))
+            f[outcome] += 1
+            if outcome == "skipped" and "reason" not in f:
+                lr = r.longrepr
+                f["reason"] = lr[2] if isinstance(lr, tuple) else str(lr)
+    with path.open("w") as out:
+        for name, f in sorted(files.items()):
+            reason = " ".join(f.get("reason", "").split()).removeprefix("Skipped: ")
+            counts = "\t".join(str(f[k]) for k in _KINDS)
+            out.write(f"{name}\t{counts}\t{reason}\n")
+
+
+_KINDS = ("passed", "failed", "skipped", "error")
+
+
 def pytest_terminal_summary(terminalreporter):
+    report_dir = os.environ.get("RUN_REPORT")
+    if report_dir and Path(report_dir).is_dir():
+        _write_outcomes(terminalreporter.stats, Path(report_dir) / "pytest.tsv")
     if not _FIGURES:
         return
     terminalreporter.section("measured figures")
