@@ -107,19 +107,33 @@ sources=("$thirdparty/FMUComplianceChecker.tar.gz" "$thirdparty/fmi-library-2.0.
 key=$(cat "${sources[@]}" | sha256sum | cut -c1-16)
 fmucheck="$cache/fmucheck-$key/fmuCheck.linux64"
 fmucheck_ok() { [ -x "$fmucheck" ] && "$fmucheck" -v >/dev/null 2>&1; }
-build_tools_ok() { command -v cmake >/dev/null && command -v make >/dev/null && command -v g++ >/dev/null && command -v git >/dev/null; }
+# The checker needs a CMake 3: FMI Library 2.0.3 reads the LOCATION property of targets and the
+# checker adds files as target dependencies (policies CMP0026 and CMP0046, whose old behaviour
+# CMake 4 removed; -DCMAKE_POLICY_VERSION_MINIMUM=3.5 only gets past the first error). The first
+# cmake on PATH is .venv/bin/cmake, CMake 4 (fmpy 0.3.32 requires cmake>=4.0.3), so a CMake 3 is
+# looked for among every cmake on PATH and /usr/bin/cmake (Debian's: 3.25 in bookworm, 3.31 in
+# trixie), and put first on PATH for the checker's build.
+cmake3() {
+    local c
+    for c in $(type -ap cmake) /usr/bin/cmake /usr/local/bin/cmake; do
+        [[ $("$c" --version 2>/dev/null | head -n 1) == "cmake version 3."* ]] && { echo "$c"; return 0; }
+    done
+    return 1
+}
+build_tools_ok() { cmake3 >/dev/null && command -v make >/dev/null && command -v g++ >/dev/null && command -v git >/dev/null; }
 if fmucheck_ok; then
     say "FMU Compliance Checker: cached ($fmucheck)"
 elif $check_only; then
     say "--check: the FMU Compliance Checker is not built; not building it"
     missing+=("FMU Compliance Checker")
 elif ! { build_tools_ok || { apt_install cmake build-essential git && build_tools_ok; }; }; then
-    missing+=("FMU Compliance Checker: its build needs cmake, make, g++ and git (Debian packages cmake, build-essential, git)")
+    missing+=("FMU Compliance Checker: its build needs CMake 3, make, g++ and git (Debian packages cmake, build-essential, git)")
 else
-    say "building the FMU Compliance Checker from tests/importers/thirdparty/ (about a minute)"
+    say "building the FMU Compliance Checker from tests/importers/thirdparty/ with $(cmake3) (about a minute)"
     t0=$SECONDS
     out=$(mktemp -d)
-    if bash "$thirdparty/build-fmucheck.sh" "$out" >&2 && [ -x "$out/fmuCheck.linux64" ]; then
+    mkdir "$out/cmake3" && ln -s "$(cmake3)" "$out/cmake3/cmake"
+    if PATH="$out/cmake3:$PATH" bash "$thirdparty/build-fmucheck.sh" "$out" >&2 && [ -x "$out/fmuCheck.linux64" ]; then
         mkdir -p "$(dirname "$fmucheck")" && mv "$out/fmuCheck.linux64" "$fmucheck"
     fi
     rm -rf "$out"
