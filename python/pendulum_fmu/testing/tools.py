@@ -1,5 +1,5 @@
 """The programs the tests drive besides fmpy and libcosim (qemu-user, fmi-sim, the FMU
-Compliance Checker, the Rust cross targets): where they are, and the loud skip when one is
+Compliance Checker, fmusim, the Rust cross targets): where they are, and the loud skip when one is
 missing.
 
 scripts/windows-toolchain.sh, scripts/aarch64-toolchain.sh and scripts/importers-toolchain.sh
@@ -26,6 +26,13 @@ from pendulum_fmu.paths import REPO
 THIRDPARTY = REPO / "tests" / "importers" / "thirdparty"
 #: as pinned in scripts/importers-toolchain.sh
 FMI_SIM_VERSION = "0.7.0"
+FMUSIM_VERSION = "0.8.0"
+
+
+def shared_thirdparty() -> Path:
+    """The project's shared/thirdparty/ beside the clone (fmusim's sources), or
+    $SHARED_THIRDPARTY: where scripts/importers-toolchain.sh builds fmusim from."""
+    return Path(os.environ.get("SHARED_THIRDPARTY") or REPO.parent / "shared" / "thirdparty")
 
 
 def missing(flag: str, what: str, reason: str) -> NoReturn:
@@ -80,6 +87,30 @@ def fmucheck() -> str:
     exe = executable(os.environ.get("FMUCHECK"), cached, shutil.which("fmuCheck.linux64"))
     looked = f"$FMUCHECK, {cached}, PATH; run scripts/importers-toolchain.sh"
     return found(exe, "FMU_REQUIRE_FMUCHECK", "FMU COMPLIANCE CHECKER", looked)
+
+
+def fmusim_key() -> str | None:
+    """The cache key of fmusim's build, as scripts/importers-toolchain.sh computes it (the
+    hash of build-fmusim.sh and the source tarballs); None without the sources."""
+    src = shared_thirdparty()
+    files = [src / "build-fmusim.sh", src / f"fmusim-{FMUSIM_VERSION}-src.tar.gz"]
+    files += sorted(src.glob("sundials-*.tar.gz")) + sorted(src.glob("libxml2-*.tar.gz"))
+    if not all(f.is_file() for f in files) or len(files) < 4:
+        return None
+    h = hashlib.sha256()
+    for f in files:
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def fmusim() -> str:
+    """$FMUSIM, the cached build of scripts/importers-toolchain.sh, or fmusim on PATH."""
+    key = fmusim_key()
+    cached = cache_dir() / f"fmusim-{FMUSIM_VERSION}-{key}" / "fmusim" if key else None
+    exe = executable(os.environ.get("FMUSIM"), cached, shutil.which("fmusim"))
+    looked = f"$FMUSIM, {cached or 'no sources in ' + str(shared_thirdparty())}, PATH; run "
+    looked += "scripts/importers-toolchain.sh"
+    return found(exe, "FMU_REQUIRE_FMUSIM", f"FMUSIM {FMUSIM_VERSION}", looked)
 
 
 def qemu_aarch64() -> str:
