@@ -160,7 +160,7 @@ def test_validate_fmu_with_both_interfaces(fmu_file, model):
     assert md.numberOfEventIndicators == 0
     assert md.numberOfContinuousStates == 4
     assert [u.variable.derivative.name for u in md.derivatives] == list(STATES)
-    assert [u.variable.name for u in md.derivatives] == ["v", "a", "omega", "alpha"]
+    assert [u.variable.name for u in md.derivatives] == ["der(x)", "a", "der(theta)", "alpha"]
     assert md.modelExchange.providesDirectionalDerivative
 
 
