@@ -18,7 +18,7 @@ use fmi3Status::*;
 use fmu_test_support::reference::{TUTORIAL, linear_model, phi, rhs};
 
 const STATES: [&str; 4] = ["x", "v", "theta", "omega"];
-const DERIVATIVES: [&str; 4] = ["v", "a", "omega", "alpha"];
+const DERIVATIVES: [&str; 4] = ["der(x)", "a", "der(theta)", "alpha"];
 const KNOWNS: [&str; 5] = ["x", "v", "theta", "omega", "F"];
 
 /// A Model Exchange instance in Continuous-Time Mode, with `phiMax`.

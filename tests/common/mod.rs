@@ -44,7 +44,7 @@ pub fn solver_value(name: &str) -> i32 {
 
 /// The continuous states in Model Exchange order, and their derivatives.
 pub const STATES: [&str; 4] = ["x", "v", "theta", "omega"];
-pub const DERIVATIVES: [&str; 4] = ["v", "a", "omega", "alpha"];
+pub const DERIVATIVES: [&str; 4] = ["der(x)", "a", "der(theta)", "alpha"];
 
 /// What the pendulum's tests do to an instance besides single calls.
 pub trait Pendulum {
