@@ -60,12 +60,16 @@ impl FmuModel for Oscillator {
             Some(|s, v| s.F = v),
         ),
         V::state::<0>(Sv::real("x", "position").start(1.0).depends_on(&["x"])),
-        V::state::<1>(
-            Sv::real("v", "velocity")
-                .start(0.0)
+        V::real(
+            Sv::real("der(x)", "velocity")
+                .calculated()
                 .derivative_of("x")
                 .depends_on(&["v"]),
-        ),
+            |s| s.x[1],
+            None,
+        )
+        .with_partials(|_, d| d[1] = 1.0),
+        V::state::<1>(Sv::real("v", "velocity").start(0.0).depends_on(&["v"])),
         V::real(
             Sv::real("a", "acceleration")
                 .calculated()
