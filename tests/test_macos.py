@@ -40,8 +40,8 @@ import pytest
 from elftools.elf.elffile import ELFFile
 
 from pendulum_fmu import paths
-from pendulum_fmu.testing import tools
-from pendulum_fmu.testing.platforms import IDENTIFIERS, LINUX_TARGET
+from support import tools
+from support.platforms import IDENTIFIERS, LINUX_TARGET
 
 FLAG = "FMU_REQUIRE_MACOS"
 TARGETS = ("x86_64-apple-darwin", "aarch64-apple-darwin")
