@@ -150,6 +150,7 @@ fn main() {
     .concat();
     write(&c, "misuse", &misuse);
     call_sequence3(&root.join("call_sequence3"));
+    state_fields(&root.join("state_fields"));
 }
 
 /// The FMI 3.0 seeds: well-formed runs of each interface and option set,
@@ -304,8 +305,6 @@ fn call_sequence3(c: &Path) {
     ]
     .concat();
     write(c, "misuse", &misuse);
-
-    state_fields(&root.join("state_fields"));
 }
 
 /// state_fields: every base state (version, interface, stage, and Event
