@@ -190,7 +190,7 @@ impl<'a> Input<'a> {
         blob
     }
     /// Calls `deserialize` with the data and size of a deserialization
-    /// whose flags byte is `b`: [`Self::blob`] of `blob`, or (bit 5) NULL
+    /// whose flags byte is `b`: `Self::blob` of `blob`, or (bit 5) NULL
     /// with any size.
     pub fn deserialize<S>(
         &mut self,

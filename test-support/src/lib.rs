@@ -4,7 +4,7 @@
 //!   the FMU's code, and the tutorial's experiment integrated with them (the
 //!   reference result the FMU ships, and the tests' reference).
 //! - `harness` (feature `harness`): the tests' importer, which drives any
-//!   FMU of this workspace through its exported C API only; [`bench`]: the
+//!   FMU of this workspace through its exported C API only; [`mod@bench`]: the
 //!   benchmarks' clock and side-by-side rounds.
 
 #[cfg(feature = "harness")]
