@@ -40,6 +40,7 @@
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 typedef void *fmi3Instance;
 typedef void *fmi3InstanceEnvironment;
@@ -116,7 +117,12 @@ static void intermediate_update(fmi3InstanceEnvironment e, fmi3Float64 t, fmi3Bo
           "inside: fmi3GetFloat64 of x still works after the refusals");
 }
 
-static void *symbol(void *lib, const char *name);
+/* A function-pointer field of api or api2 and the symbol that fills it. */
+struct binding {
+    void *field;
+    const char *name;
+};
+static void bind(void *lib, const struct binding *bindings, size_t n);
 
 /* ---- FMI 2.0 ------------------------------------------------------------ */
 typedef void *fmi2Component;
@@ -171,14 +177,13 @@ static void logger2(void *e, const char *name, fmi2Status status, const char *ca
 }
 
 static void fmi2_logger_reentry(void *lib, const char *guid) {
-    api2.instantiate = (Instantiate2)symbol(lib, "fmi2Instantiate");
-    api2.free_instance = (FreeInstance2)symbol(lib, "fmi2FreeInstance");
-    api2.setup = (Setup2)symbol(lib, "fmi2SetupExperiment");
-    api2.enter_init = (Plain2)symbol(lib, "fmi2EnterInitializationMode");
-    api2.exit_init = (Plain2)symbol(lib, "fmi2ExitInitializationMode");
-    api2.reset = (Plain2)symbol(lib, "fmi2Reset");
-    api2.get = (GetReal2)symbol(lib, "fmi2GetReal");
-    api2.do_step = (DoStep2)symbol(lib, "fmi2DoStep");
+    const struct binding fmi2[] = {
+        {&api2.instantiate, "fmi2Instantiate"}, {&api2.free_instance, "fmi2FreeInstance"},
+        {&api2.setup, "fmi2SetupExperiment"},   {&api2.enter_init, "fmi2EnterInitializationMode"},
+        {&api2.exit_init, "fmi2ExitInitializationMode"}, {&api2.reset, "fmi2Reset"},
+        {&api2.get, "fmi2GetReal"},             {&api2.do_step, "fmi2DoStep"},
+    };
+    bind(lib, fmi2, sizeof fmi2 / sizeof *fmi2);
     fmi2CallbackFunctions callbacks = {logger2, calloc, free, NULL, NULL};
     env2.component = api2.instantiate("reenter2", 1 /* fmi2CoSimulation */, guid, NULL,
                                       &callbacks, 0, 1);
@@ -197,13 +202,18 @@ static void fmi2_logger_reentry(void *lib, const char *guid) {
     env2.component = NULL;
 }
 
-static void *symbol(void *lib, const char *name) {
-    void *p = dlsym(lib, name);
-    if (!p) {
-        fprintf(stderr, "missing symbol %s\n", name);
-        exit(2);
+/* Fills each field with its symbol, or exits naming the one missing.  The
+ * copy through memcpy is how POSIX (dlsym) lets a void * become a function
+ * pointer, which has the same size and representation there. */
+static void bind(void *lib, const struct binding *bindings, size_t n) {
+    for (size_t i = 0; i < n; i++) {
+        void *p = dlsym(lib, bindings[i].name);
+        if (!p) {
+            fprintf(stderr, "missing symbol %s\n", bindings[i].name);
+            exit(2);
+        }
+        memcpy(bindings[i].field, &p, sizeof p);
     }
-    return p;
 }
 
 int main(int argc, char **argv) {
@@ -216,13 +226,13 @@ int main(int argc, char **argv) {
         fprintf(stderr, "cannot load %s: %s\n", argv[1], dlerror());
         return 2;
     }
-    api.instantiate = (InstantiateCoSimulation)symbol(lib, "fmi3InstantiateCoSimulation");
-    api.free_instance = (FreeInstance)symbol(lib, "fmi3FreeInstance");
-    api.enter_init = (EnterInitializationMode)symbol(lib, "fmi3EnterInitializationMode");
-    api.exit_init = (Plain)symbol(lib, "fmi3ExitInitializationMode");
-    api.reset = (Plain)symbol(lib, "fmi3Reset");
-    api.get = (GetFloat64)symbol(lib, "fmi3GetFloat64");
-    api.do_step = (DoStep)symbol(lib, "fmi3DoStep");
+    const struct binding fmi3[] = {
+        {&api.instantiate, "fmi3InstantiateCoSimulation"}, {&api.free_instance, "fmi3FreeInstance"},
+        {&api.enter_init, "fmi3EnterInitializationMode"}, {&api.reset, "fmi3Reset"},
+        {&api.exit_init, "fmi3ExitInitializationMode"},   {&api.get, "fmi3GetFloat64"},
+        {&api.do_step, "fmi3DoStep"},
+    };
+    bind(lib, fmi3, sizeof fmi3 / sizeof *fmi3);
     env.vr_x = (fmi3ValueReference)strtoul(argv[4], NULL, 10);
     env.vr_a = (fmi3ValueReference)strtoul(argv[5], NULL, 10);
 
