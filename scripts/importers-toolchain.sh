@@ -54,6 +54,38 @@ failed=()  # builds that failed although their tools are there: the test command
 thirdparty="$here/../tests/importers/thirdparty"
 cache="${XDG_CACHE_HOME:-$HOME/.cache}/inverted-pendulum-fmu"
 
+# Whether a tool is still to be built: not when it is cached (said) or with --check (then it
+# is missing). $1 the check that it runs, $2 its name, $3 its cached path, $4 its name in the
+# --check line (default $2).
+to_build() {
+    if "$1"; then
+        say "$2: cached ($3)"
+        return 1
+    elif $check_only; then
+        say "--check: ${4:-$2} is not built; not building it"
+        missing+=("$2")
+        return 1
+    fi
+}
+
+# Builds a tool into a fresh folder, moves the product to its cached path and says how it
+# went. $1 the check that it runs, $2 its name, $3 its cached path, $4 the product's file
+# name in the folder, then the build command, which gets the folder as its last argument.
+build_cached() {
+    local ok=$1 name=$2 dest=$3 product=$4 out t0=$SECONDS
+    shift 4
+    out=$(mktemp -d)
+    if "$@" "$out" >&2 && [ -x "$out/$product" ]; then
+        mkdir -p "$(dirname "$dest")" && mv "$out/$product" "$dest"
+    fi
+    rm -rf "$out"
+    if "$ok"; then
+        say "$name: built in $((SECONDS - t0)) s ($dest)"
+    else
+        failed+=("$name (the build failed)")
+    fi
+}
+
 # ---- Ecos: libtbb12 -------------------------------------------------------------
 tbb_ok() { ldconfig -p 2>/dev/null | grep 'libtbb\.so\.12 ' >/dev/null; }  # no -q: with pipefail, an early exit of grep fails the pipe
 if tbb_ok; then
@@ -76,11 +108,8 @@ fmi_sim_ok() {
     [[ $v == *"fmi-sim $FMI_SIM_VERSION"* ]]
 }
 libclang_ok() { ls /usr/lib/llvm-*/lib/libclang.so* /usr/lib/*/libclang*.so* >/dev/null 2>&1; }
-if fmi_sim_ok; then
-    say "fmi-sim $FMI_SIM_VERSION: cached ($fmi_sim)"
-elif $check_only; then
-    say "--check: fmi-sim $FMI_SIM_VERSION is not built; not building it"
-    missing+=("fmi-sim $FMI_SIM_VERSION")
+if ! to_build fmi_sim_ok "fmi-sim $FMI_SIM_VERSION" "$fmi_sim"; then
+    :
 elif ! command -v cargo >/dev/null 2>&1; then
     missing+=("fmi-sim $FMI_SIM_VERSION (no cargo)")
 elif ! { libclang_ok || { apt_install libclang-dev && libclang_ok; }; }; then
@@ -121,27 +150,18 @@ cmake3() {
     return 1
 }
 build_tools_ok() { cmake3 >/dev/null && command -v make >/dev/null && command -v g++ >/dev/null && command -v git >/dev/null; }
-if fmucheck_ok; then
-    say "FMU Compliance Checker: cached ($fmucheck)"
-elif $check_only; then
-    say "--check: the FMU Compliance Checker is not built; not building it"
-    missing+=("FMU Compliance Checker")
+# The checker's build, with a CMake 3 first on PATH; $1 the folder it builds in.
+build_fmucheck() {
+    mkdir "$1/cmake3" && ln -s "$(cmake3)" "$1/cmake3/cmake" &&
+        PATH="$1/cmake3:$PATH" bash "$thirdparty/build-fmucheck.sh" "$1"
+}
+if ! to_build fmucheck_ok "FMU Compliance Checker" "$fmucheck" "the FMU Compliance Checker"; then
+    :
 elif ! { build_tools_ok || { apt_install cmake build-essential git && build_tools_ok; }; }; then
     missing+=("FMU Compliance Checker: its build needs CMake 3, make, g++ and git (Debian packages cmake, build-essential, git)")
 else
     say "building the FMU Compliance Checker from tests/importers/thirdparty/ with $(cmake3) (about a minute)"
-    t0=$SECONDS
-    out=$(mktemp -d)
-    mkdir "$out/cmake3" && ln -s "$(cmake3)" "$out/cmake3/cmake"
-    if PATH="$out/cmake3:$PATH" bash "$thirdparty/build-fmucheck.sh" "$out" >&2 && [ -x "$out/fmuCheck.linux64" ]; then
-        mkdir -p "$(dirname "$fmucheck")" && mv "$out/fmuCheck.linux64" "$fmucheck"
-    fi
-    rm -rf "$out"
-    if fmucheck_ok; then
-        say "FMU Compliance Checker: built in $((SECONDS - t0)) s ($fmucheck)"
-    else
-        failed+=("FMU Compliance Checker (the build failed)")
-    fi
+    build_cached fmucheck_ok "FMU Compliance Checker" "$fmucheck" fmuCheck.linux64 build_fmucheck
 fi
 fmucheck_ok && printf 'FMUCHECK=%s\nFMU_REQUIRE_FMUCHECK=1\n' "$fmucheck"
 
@@ -158,28 +178,16 @@ fmusim_ok() { [ -n "$fmusim" ] && [ -x "$fmusim" ] && [[ $("$fmusim" --version 2
 fmusim_tools_ok() { command -v cmake >/dev/null && command -v make >/dev/null && command -v cc >/dev/null; }
 if [ -z "$fmusim" ]; then
     missing+=("fmusim $FMUSIM_VERSION: its sources are not in $shared_thirdparty (the project's shared/thirdparty/ beside the clone; or set SHARED_THIRDPARTY)")
-elif fmusim_ok; then
-    say "fmusim $FMUSIM_VERSION: cached ($fmusim)"
-elif $check_only; then
-    say "--check: fmusim $FMUSIM_VERSION is not built; not building it"
-    missing+=("fmusim $FMUSIM_VERSION")
+elif ! to_build fmusim_ok "fmusim $FMUSIM_VERSION" "$fmusim"; then
+    :
 elif ! command -v cargo >/dev/null 2>&1; then
     missing+=("fmusim $FMUSIM_VERSION (no cargo)")
 elif ! { fmusim_tools_ok || { apt_install cmake build-essential && fmusim_tools_ok; }; }; then
     missing+=("fmusim $FMUSIM_VERSION: its build needs cmake, make and a C compiler (Debian packages cmake, build-essential)")
 else
     say "building fmusim $FMUSIM_VERSION from $shared_thirdparty (3 to 10 minutes)"
-    t0=$SECONDS
-    out=$(mktemp -d)
-    if bash "$shared_thirdparty/build-fmusim.sh" "$out" >&2 && [ -x "$out/fmusim" ]; then
-        mkdir -p "$(dirname "$fmusim")" && mv "$out/fmusim" "$fmusim"
-    fi
-    rm -rf "$out"
-    if fmusim_ok; then
-        say "fmusim $FMUSIM_VERSION: built in $((SECONDS - t0)) s ($fmusim)"
-    else
-        failed+=("fmusim $FMUSIM_VERSION (the build failed)")
-    fi
+    build_cached fmusim_ok "fmusim $FMUSIM_VERSION" "$fmusim" fmusim \
+        bash "$shared_thirdparty/build-fmusim.sh"
 fi
 fmusim_ok && printf 'FMUSIM=%s\nFMU_REQUIRE_FMUSIM=1\n' "$fmusim"
 
