@@ -15,7 +15,7 @@
 
 mod common3;
 
-use std::ptr;
+use std::ptr::{null, null_mut};
 use std::sync::{Arc, LazyLock, Mutex};
 
 use common3::*;
@@ -66,14 +66,21 @@ fn matrix() -> Vec<(&'static str, Call)> {
         ($name:literal, $f:ident, $t:ty) => {
             ($name, |c| unsafe {
                 let mut v: [$t; 0] = [];
-                (api().$f)(c, ptr::null(), 0, v.as_mut_ptr(), 0)
+                (api().$f)(c, null(), 0, v.as_mut_ptr(), 0)
             })
         };
     }
     macro_rules! empty_set {
         ($name:literal, $f:ident) => {
+            ($name, |c| unsafe { (api().$f)(c, null(), 0, null(), 0) })
+        };
+    }
+    // A Float64 array with room for the four states, `$n` of them asked for.
+    macro_rules! into_states {
+        ($name:literal, $f:ident, $n:literal) => {
             ($name, |c| unsafe {
-                (api().$f)(c, ptr::null(), 0, ptr::null(), 0)
+                let mut v = [0.0; 4];
+                (api().$f)(c, v.as_mut_ptr(), $n)
             })
         };
     }
@@ -119,7 +126,7 @@ fn matrix() -> Vec<(&'static str, Call)> {
             (api().fmi3GetInt64)(c, &*X, 1, &mut v, 1)
         }),
         ("fmi3GetBinary()", |c| unsafe {
-            (api().fmi3GetBinary)(c, ptr::null(), 0, ptr::null_mut(), ptr::null_mut(), 0)
+            (api().fmi3GetBinary)(c, null(), 0, null_mut(), null_mut(), 0)
         }),
         empty_set!("fmi3SetFloat32()", fmi3SetFloat32),
         ("fmi3SetInt32(F)", |c| unsafe {
@@ -129,10 +136,10 @@ fn matrix() -> Vec<(&'static str, Call)> {
             (api().fmi3SetInt64)(c, &*F, 1, &1, 1)
         }),
         ("fmi3SetBinary()", |c| unsafe {
-            (api().fmi3SetBinary)(c, ptr::null(), 0, ptr::null(), ptr::null(), 0)
+            (api().fmi3SetBinary)(c, null(), 0, null(), null(), 0)
         }),
         ("fmi3SetDebugLogging", |c| unsafe {
-            (api().fmi3SetDebugLogging)(c, fmi3True, 0, ptr::null())
+            (api().fmi3SetDebugLogging)(c, fmi3True, 0, null())
         }),
         ("fmi3EnterInitializationMode", |c| unsafe {
             (api().fmi3EnterInitializationMode)(c, fmi3False, 0.0, 0.0, fmi3False, 0.0)
@@ -151,27 +158,27 @@ fn matrix() -> Vec<(&'static str, Call)> {
             fmi3Error
         }),
         ("fmi3GetFMUState", |c| unsafe {
-            let mut st: fmi3FMUState = ptr::null_mut();
+            let mut st: fmi3FMUState = null_mut();
             let s = (api().fmi3GetFMUState)(c, &mut st);
             assert!(st.is_null(), "a refused fmi3GetFMUState made a state");
             s
         }),
         ("fmi3SetFMUState", |c| unsafe {
-            (api().fmi3SetFMUState)(c, ptr::null_mut())
+            (api().fmi3SetFMUState)(c, null_mut())
         }),
         ("fmi3FreeFMUState", |c| unsafe {
-            let mut st: fmi3FMUState = ptr::null_mut();
+            let mut st: fmi3FMUState = null_mut();
             (api().fmi3FreeFMUState)(c, &mut st)
         }),
         ("fmi3SerializedFMUStateSize", |c| unsafe {
             let mut n = 0;
-            (api().fmi3SerializedFMUStateSize)(c, ptr::null_mut(), &mut n)
+            (api().fmi3SerializedFMUStateSize)(c, null_mut(), &mut n)
         }),
         ("fmi3SerializeFMUState", |c| unsafe {
-            (api().fmi3SerializeFMUState)(c, ptr::null_mut(), ptr::null_mut(), 0)
+            (api().fmi3SerializeFMUState)(c, null_mut(), null_mut(), 0)
         }),
         ("fmi3DeserializeFMUState", |c| unsafe {
-            let mut st: fmi3FMUState = ptr::null_mut();
+            let mut st: fmi3FMUState = null_mut();
             let b = [0u8; 8];
             (api().fmi3DeserializeFMUState)(c, b.as_ptr(), b.len(), &mut st)
         }),
@@ -190,10 +197,10 @@ fn matrix() -> Vec<(&'static str, Call)> {
             (api().fmi3ExitConfigurationMode)(c)
         }),
         ("fmi3GetClock", |c| unsafe {
-            (api().fmi3GetClock)(c, ptr::null(), 0, ptr::null_mut())
+            (api().fmi3GetClock)(c, null(), 0, null_mut())
         }),
         ("fmi3SetClock", |c| unsafe {
-            (api().fmi3SetClock)(c, ptr::null(), 0, ptr::null())
+            (api().fmi3SetClock)(c, null(), 0, null())
         }),
         ("fmi3GetNumberOfVariableDependencies", |c| unsafe {
             let mut n = 0;
@@ -203,43 +210,36 @@ fn matrix() -> Vec<(&'static str, Call)> {
             (api().fmi3GetVariableDependencies)(
                 c,
                 *X,
-                ptr::null_mut(),
-                ptr::null_mut(),
-                ptr::null_mut(),
-                ptr::null_mut(),
+                null_mut(),
+                null_mut(),
+                null_mut(),
+                null_mut(),
                 0,
             )
         }),
         ("fmi3GetIntervalDecimal", |c| unsafe {
-            (api().fmi3GetIntervalDecimal)(c, ptr::null(), 0, ptr::null_mut(), ptr::null_mut())
+            (api().fmi3GetIntervalDecimal)(c, null(), 0, null_mut(), null_mut())
         }),
         ("fmi3GetIntervalFraction", |c| unsafe {
-            (api().fmi3GetIntervalFraction)(
-                c,
-                ptr::null(),
-                0,
-                ptr::null_mut(),
-                ptr::null_mut(),
-                ptr::null_mut(),
-            )
+            (api().fmi3GetIntervalFraction)(c, null(), 0, null_mut(), null_mut(), null_mut())
         }),
         ("fmi3GetShiftDecimal", |c| unsafe {
-            (api().fmi3GetShiftDecimal)(c, ptr::null(), 0, ptr::null_mut())
+            (api().fmi3GetShiftDecimal)(c, null(), 0, null_mut())
         }),
         ("fmi3GetShiftFraction", |c| unsafe {
-            (api().fmi3GetShiftFraction)(c, ptr::null(), 0, ptr::null_mut(), ptr::null_mut())
+            (api().fmi3GetShiftFraction)(c, null(), 0, null_mut(), null_mut())
         }),
         ("fmi3SetIntervalDecimal", |c| unsafe {
-            (api().fmi3SetIntervalDecimal)(c, ptr::null(), 0, ptr::null())
+            (api().fmi3SetIntervalDecimal)(c, null(), 0, null())
         }),
         ("fmi3SetIntervalFraction", |c| unsafe {
-            (api().fmi3SetIntervalFraction)(c, ptr::null(), 0, ptr::null(), ptr::null())
+            (api().fmi3SetIntervalFraction)(c, null(), 0, null(), null())
         }),
         ("fmi3SetShiftDecimal", |c| unsafe {
-            (api().fmi3SetShiftDecimal)(c, ptr::null(), 0, ptr::null())
+            (api().fmi3SetShiftDecimal)(c, null(), 0, null())
         }),
         ("fmi3SetShiftFraction", |c| unsafe {
-            (api().fmi3SetShiftFraction)(c, ptr::null(), 0, ptr::null(), ptr::null())
+            (api().fmi3SetShiftFraction)(c, null(), 0, null(), null())
         }),
         ("fmi3EvaluateDiscreteStates", |c| unsafe {
             (api().fmi3EvaluateDiscreteStates)(c)
@@ -259,22 +259,18 @@ fn matrix() -> Vec<(&'static str, Call)> {
         ("fmi3SetContinuousStates", |c| unsafe {
             (api().fmi3SetContinuousStates)(c, [0.0; 4].as_ptr(), 4)
         }),
-        ("fmi3GetContinuousStateDerivatives", |c| unsafe {
-            let mut v = [0.0; 4];
-            (api().fmi3GetContinuousStateDerivatives)(c, v.as_mut_ptr(), 4)
-        }),
-        ("fmi3GetEventIndicators", |c| unsafe {
-            let mut v = [0.0; 4];
-            (api().fmi3GetEventIndicators)(c, v.as_mut_ptr(), 0)
-        }),
-        ("fmi3GetContinuousStates", |c| unsafe {
-            let mut v = [0.0; 4];
-            (api().fmi3GetContinuousStates)(c, v.as_mut_ptr(), 4)
-        }),
-        ("fmi3GetNominalsOfContinuousStates", |c| unsafe {
-            let mut v = [0.0; 4];
-            (api().fmi3GetNominalsOfContinuousStates)(c, v.as_mut_ptr(), 4)
-        }),
+        into_states!(
+            "fmi3GetContinuousStateDerivatives",
+            fmi3GetContinuousStateDerivatives,
+            4
+        ),
+        into_states!("fmi3GetEventIndicators", fmi3GetEventIndicators, 0),
+        into_states!("fmi3GetContinuousStates", fmi3GetContinuousStates, 4),
+        into_states!(
+            "fmi3GetNominalsOfContinuousStates",
+            fmi3GetNominalsOfContinuousStates,
+            4
+        ),
         ("fmi3GetNumberOfEventIndicators", |c| unsafe {
             let mut n = 0;
             (api().fmi3GetNumberOfEventIndicators)(c, &mut n)
