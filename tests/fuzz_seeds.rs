@@ -32,22 +32,21 @@ fn replay(target: &str, run: fn(&[u8])) {
     );
 }
 
-#[test]
-fn deserialize_seeds() {
-    replay("deserialize", fmu_fuzz::deser::run);
+/// One test a fuzz target: its seeds' folder and the harness function it runs.
+macro_rules! seed_tests {
+    ($($test:ident: $target:literal => $run:path;)*) => {
+        $(
+            #[test]
+            fn $test() {
+                replay($target, $run);
+            }
+        )*
+    };
 }
 
-#[test]
-fn call_sequence_seeds() {
-    replay("call_sequence", fmu_fuzz::calls::run);
-}
-
-#[test]
-fn call_sequence3_seeds() {
-    replay("call_sequence3", fmu_fuzz::calls3::run);
-}
-
-#[test]
-fn state_fields_seeds() {
-    replay("state_fields", fmu_fuzz::fields::run);
+seed_tests! {
+    deserialize_seeds: "deserialize" => fmu_fuzz::deser::run;
+    call_sequence_seeds: "call_sequence" => fmu_fuzz::calls::run;
+    call_sequence3_seeds: "call_sequence3" => fmu_fuzz::calls3::run;
+    state_fields_seeds: "state_fields" => fmu_fuzz::fields::run;
 }
