@@ -271,27 +271,50 @@ fn fmi2_step(f: &Fmu, what: &str) {
             }
             return;
         }
-        let (mut x, mut dx) = ([f64::NAN; NX], [f64::NAN; NX]);
-        if api::fmi2GetContinuousStates(f.c, x.as_mut_ptr(), NX) != fmi2OK {
-            return;
-        }
-        assert!(x.iter().all(|v| v.is_finite()), "{what}: states {x:?}");
-        let s = api::fmi2GetDerivatives(f.c, dx.as_mut_ptr(), NX);
-        assert!(!matches!(s, fmi2Fatal | fmi2Pending), "{what}: {s:?}");
-        if s != fmi2OK {
-            return;
-        }
-        assert!(
-            dx.iter().all(|v| v.is_finite()),
-            "{what}: derivatives {dx:?}"
+        let stepped = euler_step(
+            what,
+            |x| api::fmi2GetContinuousStates(f.c, x.as_mut_ptr(), NX) == fmi2OK,
+            |dx| {
+                let s = api::fmi2GetDerivatives(f.c, dx.as_mut_ptr(), NX);
+                assert!(!matches!(s, fmi2Fatal | fmi2Pending), "{what}: {s:?}");
+                s == fmi2OK
+            },
+            |x1| {
+                api::fmi2SetTime(f.c, t + 1e-3) == fmi2OK
+                    && api::fmi2SetContinuousStates(f.c, x1.as_ptr(), NX) == fmi2OK
+            },
         );
-        let x1: Vec<f64> = x.iter().zip(dx).map(|(x, d)| x + 1e-3 * d).collect();
-        if api::fmi2SetTime(f.c, t + 1e-3) == fmi2OK
-            && api::fmi2SetContinuousStates(f.c, x1.as_ptr(), NX) == fmi2OK
-        {
+        if stepped {
             f.assert_finite_outputs(what);
         }
     }
+}
+
+/// The Model Exchange step of either FMI version: the states read (finite),
+/// their derivatives read (finite), an Euler step of 1 ms, the time and the
+/// states set. Each call says whether it succeeded (and asserts on its own
+/// status); true when everything was set, so that the outputs are to be
+/// checked.
+fn euler_step(
+    what: &str,
+    get_states: impl FnOnce(&mut [f64; NX]) -> bool,
+    get_derivatives: impl FnOnce(&mut [f64; NX]) -> bool,
+    set_time_and_states: impl FnOnce(&[f64]) -> bool,
+) -> bool {
+    let (mut x, mut dx) = ([f64::NAN; NX], [f64::NAN; NX]);
+    if !get_states(&mut x) {
+        return false;
+    }
+    assert!(x.iter().all(|v| v.is_finite()), "{what}: states {x:?}");
+    if !get_derivatives(&mut dx) {
+        return false;
+    }
+    assert!(
+        dx.iter().all(|v| v.is_finite()),
+        "{what}: derivatives {dx:?}"
+    );
+    let x1: Vec<f64> = x.iter().zip(dx).map(|(x, d)| x + 1e-3 * d).collect();
+    set_time_and_states(&x1)
 }
 
 /// The FMI 3.0 instance of the case, brought to `stage`.
@@ -408,24 +431,20 @@ fn fmi3_step(s: &Session, what: &str) {
             }
             return;
         }
-        let (mut x, mut dx) = ([f64::NAN; NX], [f64::NAN; NX]);
-        if (a.fmi3GetContinuousStates)(c, x.as_mut_ptr(), NX) != fmi3OK {
-            return;
-        }
-        assert!(x.iter().all(|v| v.is_finite()), "{what}: states {x:?}");
-        let r = (a.fmi3GetContinuousStateDerivatives)(c, dx.as_mut_ptr(), NX);
-        assert!(r != fmi3Fatal, "{what}: {r:?}");
-        if r != fmi3OK {
-            return;
-        }
-        assert!(
-            dx.iter().all(|v| v.is_finite()),
-            "{what}: derivatives {dx:?}"
+        let stepped = euler_step(
+            what,
+            |x| (a.fmi3GetContinuousStates)(c, x.as_mut_ptr(), NX) == fmi3OK,
+            |dx| {
+                let r = (a.fmi3GetContinuousStateDerivatives)(c, dx.as_mut_ptr(), NX);
+                assert!(r != fmi3Fatal, "{what}: {r:?}");
+                r == fmi3OK
+            },
+            |x1| {
+                (a.fmi3SetTime)(c, t + 1e-3) == fmi3OK
+                    && (a.fmi3SetContinuousStates)(c, x1.as_ptr(), NX) == fmi3OK
+            },
         );
-        let x1: Vec<f64> = x.iter().zip(dx).map(|(x, d)| x + 1e-3 * d).collect();
-        if (a.fmi3SetTime)(c, t + 1e-3) == fmi3OK
-            && (a.fmi3SetContinuousStates)(c, x1.as_ptr(), NX) == fmi3OK
-        {
+        if stepped {
             s.assert_finite_outputs(what);
         }
     }
