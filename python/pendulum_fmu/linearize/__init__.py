@@ -20,21 +20,6 @@
    steps) driven by a pulse of area J (J / 1 ms for 1 ms, on top of F0) from
    the operating point, against the linear model's impulse response times J.
 
-usage:
-  pendulum-fmu linearize [--fmu target/fmu/InvertedPendulum.fmu] [--out results/linear]
-         [--operating-point upright|hanging] [--force F0] [--guess x,v,theta,omega]
-         [--param NAME=VALUE ...] [--impulse 1e-3] [--duration 0.5]
-
-  --operating-point  upright (theta = pi, default) or hanging (theta = 0): the
-                     default starting guess of the trim
-  --force F0         force held during the trim and as the operating input
-                     (default 0; a nonzero constant force has no equilibrium,
-                     the trim then reports a nonzero residual and a warning)
-  --guess            starting guess of the states (x is kept as given)
-  --param NAME=VALUE FMU parameter (M, m, b, l, I, g, ...), repeatable
-  --impulse J        area of the test impulse in N s (default 1e-3)
-  --duration T       length of the impulse-response comparison in s (default 0.5)
-
 Writes into --out: linear_model.txt (A, B, C, D, operating point, trim residual,
 poles, transfer functions), linear_model.json (keys A, B, C, D as nested lists,
 state_names, input_names, output_names, operating_point, parameters, ...),

@@ -48,7 +48,7 @@ def _impulse(text):
 def configure(ap):
     import pendulum_fmu.linearize as package
 
-    ap.description = package.__doc__
+    ap.description = package.__doc__ + "\n" + __doc__[__doc__.index("usage:") :]
     ap.formatter_class = argparse.RawDescriptionHelpFormatter
     ap.add_argument("--fmu", type=argtypes.fmu_file, default=paths.pendulum_fmu())
     ap.add_argument("--out", type=Path, default=paths.results_dir() / "linear")
