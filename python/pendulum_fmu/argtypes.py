@@ -197,6 +197,19 @@ def split_assignment(text: str, argument: str) -> tuple[str, str]:
 assignment = arg_type(lambda s: split_assignment(s, ""), "assignment")
 
 
+def add_param_option(ap, help: str | None = None) -> None:
+    """`--param NAME=VALUE`, repeatable, into `param`, a list of (NAME, VALUE) (the values
+    are checked later, against the FMU's declarations: parse_params)."""
+    ap.add_argument(
+        "--param",
+        type=assignment,
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help=help,
+    )
+
+
 @dataclass(frozen=True)
 class Declared:
     """An FMU variable's declared type and bounds, from its model description."""

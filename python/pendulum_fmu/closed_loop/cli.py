@@ -45,13 +45,8 @@ def configure(ap):
     )
     ap.add_argument("--fmax", default=None, metavar="N", help="controller force limit Fmax [N]")
     ap.add_argument("--phi-max", default=None, metavar="RAD", help="pendulum bound phiMax [rad]")
-    ap.add_argument(
-        "--param",
-        type=argtypes.assignment,
-        action="append",
-        default=[],
-        metavar="NAME=VALUE",
-        help="a parameter of the pendulum or the controller, by name (repeatable)",
+    argtypes.add_param_option(
+        ap, help="a parameter of the pendulum or the controller, by name (repeatable)"
     )
     ap.add_argument(
         "--out", type=Path, default=paths.results_dir(), help="output folder (default: results/)"

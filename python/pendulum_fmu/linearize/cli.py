@@ -59,9 +59,7 @@ def configure(ap):
         type=argtypes.arg_type(_guess, "guess"),
         metavar="x,v,theta,omega",
     )
-    ap.add_argument(
-        "--param", type=argtypes.assignment, action="append", default=[], metavar="NAME=VALUE"
-    )
+    argtypes.add_param_option(ap)
     ap.add_argument(
         "--impulse", type=argtypes.arg_type(_impulse, "impulse"), default=1e-3, metavar="J"
     )

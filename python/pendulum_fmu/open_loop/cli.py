@@ -52,14 +52,7 @@ def configure(ap):
         help="tolerance passed to fmi2SetupExperiment, in (0, 1) (default: the FMU's "
         "DefaultExperiment)",
     )
-    ap.add_argument(
-        "--param",
-        type=argtypes.assignment,
-        action="append",
-        default=[],
-        metavar="NAME=VALUE",
-        help="a parameter of the FMU (repeatable)",
-    )
+    argtypes.add_param_option(ap, help="a parameter of the FMU (repeatable)")
 
 
 def command(a) -> int:
