@@ -47,7 +47,6 @@ from __future__ import annotations
 import subprocess
 import time
 
-import numpy as np
 import pytest
 from fmpy.util import read_csv, write_csv
 
@@ -82,18 +81,6 @@ def label(fmi: str) -> str:
     return "fmi-sim" if fmi == "2.0" else f"fmi-sim FMI {fmi}"
 
 
-def repeated_rows_dropped(res):
-    """`res` without a row that repeats the one before it (time and every value); a row at a
-    time already written with other values fails."""
-    names = res.dtype.names
-    same_time = np.flatnonzero(np.diff(res["time"]) == 0) + 1
-    for i in same_time:
-        assert all(res[c][i] == res[c][i - 1] for c in names), (
-            f"two rows at t = {res['time'][i]} with different values"
-        )
-    return np.delete(res, same_time)
-
-
 def simulate(
     exe, tmp_path, fmi, interface, stop, interval, edge=importers.FIRST_ROW_EDGE, name="run"
 ):
@@ -111,22 +98,16 @@ def simulate(
     t0 = time.perf_counter()
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     secs = time.perf_counter() - t0
-    assert r.returncode == 0, (
-        f"{' '.join(cmd)} failed ({r.returncode}):\n{r.stdout[-2000:]}\n{r.stderr[-3000:]}"
-    )
-    res = repeated_rows_dropped(read_csv(out))
-    n = int(round(stop / interval))
-    assert res["time"].size == n + 1, f"{res['time'].size} rows, expected {n + 1}"
-    assert np.allclose(res["time"], np.arange(n + 1) * interval, rtol=0, atol=1e-12)
+    importers.assert_ran(cmd, r)
+    res = importers.repeated_rows_dropped(read_csv(out))
+    importers.on_grid(res, 0.0, stop, interval)
     return res, secs
 
 
 @versions
 def test_fmi_sim_cs_tutorial_matches_reference(fmi_sim, tmp_path, figures, fmi):
     res, secs = simulate(fmi_sim, tmp_path, fmi, "co-simulation", R.TUTORIAL_STOP, 1e-3)
-    err = importers.tutorial_run_error(res)
-    figures(f"{label(fmi)} CS tutorial vs scipy reference: max |dx|, |dtheta|", err)
-    figures(f"time: {label(fmi)} CS tutorial (10 s at 1 ms)", f"{secs:.2f} s")
+    err = importers.cs_tutorial_error(res, secs, figures, label(fmi))
     assert err < EXACT
 
 

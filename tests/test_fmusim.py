@@ -113,18 +113,6 @@ def fmu_of(what) -> str:
     return str(fmu)
 
 
-def repeated_rows_dropped(res):
-    """`res` without a row that repeats the one before it (time and every value); a row at a
-    time already written with other values fails."""
-    names = res.dtype.names
-    same_time = np.flatnonzero(np.diff(res["time"]) == 0) + 1
-    for i in same_time:
-        assert all(res[c][i] == res[c][i - 1] for c in names), (
-            f"two rows at t = {res['time'][i]} with different values"
-        )
-    return np.delete(res, same_time)
-
-
 def simulate(exe, tmp_path, fmi, interface, stop, interval, name="run", extra=()):
     """One fmusim run of the tutorial's pulse up to `stop` with the FMI `fmi` pendulum; the
     output columns by name (repeated rows dropped), and the seconds it took."""
@@ -135,17 +123,8 @@ def simulate(exe, tmp_path, fmi, interface, stop, interval, name="run", extra=()
     cmd += ["--input-file", str(inp), "--output-file", str(out)]
     cmd += ["--output-interval", repr(interval), "--stop-time", repr(stop), *extra]
     r, secs = run(cmd)
-    assert r.returncode == 0, (
-        f"{' '.join(cmd)} failed ({r.returncode}):\n{r.stdout[-2000:]}\n{r.stderr[-3000:]}"
-    )
-    return repeated_rows_dropped(read_csv(out)), secs
-
-
-def on_grid(res, start, stop, h):
-    """The run's rows are the grid start + k h up to stop."""
-    n = int(round((stop - start) / h))
-    assert res["time"].size == n + 1, f"{res['time'].size} rows, expected {n + 1}"
-    assert np.allclose(res["time"], start + np.arange(n + 1) * h, rtol=0, atol=1e-12)
+    importers.assert_ran(cmd, r)
+    return importers.repeated_rows_dropped(read_csv(out)), secs
 
 
 @pytest.mark.parametrize("name", list(ALL_FMUS))
@@ -178,10 +157,8 @@ def test_fmusim_validate_catches_a_missing_initial_unknown(fmusim, tmp_path):
 @versions
 def test_fmusim_cs_tutorial_matches_reference(fmusim, tmp_path, figures, fmi):
     res, secs = simulate(fmusim, tmp_path, fmi, "cs", R.TUTORIAL_STOP, 1e-3)
-    on_grid(res, 0.0, R.TUTORIAL_STOP, 1e-3)
-    err = importers.tutorial_run_error(res)
-    figures(f"fmusim FMI {fmi} CS tutorial vs scipy reference: max |dx|, |dtheta|", err)
-    figures(f"time: fmusim FMI {fmi} CS tutorial (10 s at 1 ms)", f"{secs:.2f} s")
+    importers.on_grid(res, 0.0, R.TUTORIAL_STOP, 1e-3)
+    err = importers.cs_tutorial_error(res, secs, figures, f"fmusim FMI {fmi}")
     assert err < EXACT
 
 
@@ -193,7 +170,7 @@ def test_fmusim_me_cvode_converges_to_reference(fmusim, tmp_path, figures, fmi):
         res, secs = simulate(
             fmusim, tmp_path, fmi, "me", R.TUTORIAL_STOP, 1e-3, f"me_{tol:g}", extra
         )
-        on_grid(res, 0.0, R.TUTORIAL_STOP, 1e-3)
+        importers.on_grid(res, 0.0, R.TUTORIAL_STOP, 1e-3)
         errors[tol] = importers.tutorial_run_error(res)
         figures(
             f"fmusim FMI {fmi} ME CVODE rtol {tol:g} tutorial vs scipy reference: max |dx|, |dth|",

@@ -25,6 +25,33 @@ from pendulum_fmu.experiments import PULSE_AMPLITUDE, PULSE_WIDTH
 FIRST_ROW_EDGE = 1e-6
 
 
+def assert_ran(cmd: list[str], r) -> None:
+    """An importer's run `r` (subprocess.CompletedProcess of `cmd`) ended with status 0; else
+    the command and the ends of its output."""
+    assert r.returncode == 0, (
+        f"{' '.join(cmd)} failed ({r.returncode}):\n{r.stdout[-2000:]}\n{r.stderr[-3000:]}"
+    )
+
+
+def repeated_rows_dropped(res):
+    """`res` without a row that repeats the one before it (time and every value); a row at a
+    time already written with other values fails."""
+    names = res.dtype.names
+    same_time = np.flatnonzero(np.diff(res["time"]) == 0) + 1
+    for i in same_time:
+        assert all(res[c][i] == res[c][i - 1] for c in names), (
+            f"two rows at t = {res['time'][i]} with different values"
+        )
+    return np.delete(res, same_time)
+
+
+def on_grid(res, start, stop, h):
+    """The run's rows are the grid start + k h up to stop."""
+    n = int(round((stop - start) / h))
+    assert res["time"].size == n + 1, f"{res['time'].size} rows, expected {n + 1}"
+    assert np.allclose(res["time"], start + np.arange(n + 1) * h, rtol=0, atol=1e-12)
+
+
 def tutorial_error(res, ref: np.ndarray) -> float:
     """max |dx|, |dtheta| of a run (columns by name) against reference states
     (x, v, theta, omega) on the same grid."""
@@ -40,6 +67,15 @@ def tutorial_run_error(res) -> float:
     x, theta = res["x"][-1], res["theta"][-1]
     assert 7.0 < x < 8.5 and abs(theta - np.pi) > 2 * np.pi * 8, (x, theta)
     return tutorial_error(res, R.tutorial(res["time"]))
+
+
+def cs_tutorial_error(res, secs: float, figures, tool: str) -> float:
+    """tutorial_run_error of `tool`'s Co-Simulation run of the tutorial (10 s at 1 ms, which
+    took `secs`), written with its time into the figures (the `figures` fixture)."""
+    err = tutorial_run_error(res)
+    figures(f"{tool} CS tutorial vs scipy reference: max |dx|, |dtheta|", err)
+    figures(f"time: {tool} CS tutorial (10 s at 1 ms)", f"{secs:.2f} s")
+    return err
 
 
 def first_row_errors(res) -> tuple[float, float]:
