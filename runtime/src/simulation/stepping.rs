@@ -110,6 +110,13 @@ impl<M: FmuModel> OdeSystem<M::State> for ModelSystem<'_, M> {
     }
 }
 
+/// A refused step's message, formatted out of the hot path.
+#[cold]
+#[inline(never)]
+fn refused(message: std::fmt::Arguments<'_>) -> Refusal {
+    Refusal::error(message.to_string())
+}
+
 /// The part of the integration not yet searched for the bound: it starts at
 /// `t` (s), where the bound function is `g`.
 #[derive(Debug, Clone, Copy)]
@@ -120,15 +127,18 @@ pub(crate) struct Unsearched {
 
 impl<M: FmuModel> Simulation<M> {
     /// The end of a step of `h` from the communication point `t`, if the
-    /// step may be taken.
+    /// step may be taken. Inlined, its messages out of line: it runs on
+    /// every `fmi2DoStep`, and the formatting's stack frame cost more than
+    /// the checks (measured: 72 instructions a call before).
+    #[inline]
     pub fn check_step(&self, t: f64, h: f64) -> Result<f64, Refusal> {
         if !(h > 0.0 && h.is_finite()) {
-            return Err(Refusal::error(format!(
+            return Err(refused(format_args!(
                 "communicationStepSize = {h} must be > 0 and finite"
             )));
         }
         if !(t.is_finite() && same_time(t, self.time)) {
-            return Err(Refusal::error(format!(
+            return Err(refused(format_args!(
                 "currentCommunicationPoint = {t} s does not match the FMU's time {} s",
                 self.time
             )));
@@ -136,7 +146,7 @@ impl<M: FmuModel> Simulation<M> {
         let t_end = t + h;
         if let Some(stop) = self.stop_time {
             if t_end > stop && !same_time(t_end, stop) {
-                return Err(Refusal::error(format!(
+                return Err(refused(format_args!(
                     "the step would end at {t_end} s, past stopTime = {stop} s"
                 )));
             }

@@ -54,6 +54,13 @@ fn check_settable<M: FmuModel>(phase: Phase, state: &str, v: &Variable<M>) -> Re
     if v.settable & phase.bit() != 0 {
         return Ok(());
     }
+    not_settable(state, v)
+}
+
+/// The refusal of [`check_settable`], out of the hot path of every set.
+#[cold]
+#[inline(never)]
+fn not_settable<M: FmuModel>(state: &str, v: &Variable<M>) -> Result<(), Refusal> {
     let m = &v.meta;
     Err(Refusal::error(format!(
         "{} (causality {:?}, variability {:?}) cannot be set in state {state}",
@@ -172,20 +179,32 @@ impl Scalar for f64 {
     fn time(t: f64) -> Option<f64> {
         Some(t)
     }
+    #[inline]
     fn check<M>(v: &Variable<M>, value: f64, _info: &ModelInfo) -> Result<(), String> {
-        let name = v.meta.name;
-        if !value.is_finite() {
-            return Err(format!("{name} = {value} is not finite"));
+        let below = match v.meta.ty {
+            Type::Real { min: Some(min), .. } => value < min,
+            _ => false,
+        };
+        if value.is_finite() && !below {
+            return Ok(());
         }
-        match v.meta.ty {
-            Type::Real { min: Some(min), .. } if value < min => {
-                Err(format!("{name} = {value} is below its minimum {min}"))
-            }
-            _ => Ok(()),
-        }
+        Err(real_refused(v, value))
     }
     fn same(self, other: f64) -> bool {
         self.to_bits() == other.to_bits()
+    }
+}
+
+/// Why `value` may not be set into `v` (out of the hot path of every set).
+#[cold]
+#[inline(never)]
+fn real_refused<M>(v: &Variable<M>, value: f64) -> String {
+    let name = v.meta.name;
+    match v.meta.ty {
+        Type::Real { min: Some(min), .. } if value.is_finite() => {
+            format!("{name} = {value} is below its minimum {min}")
+        }
+        _ => format!("{name} = {value} is not finite"),
     }
 }
 
