@@ -509,15 +509,17 @@ impl<S: StateVector, P: Embedded<S>> ErrorControlled<S, P> {
         y1: &S,
         t: f64,
     ) -> S {
-        let dense = match step.extension {
-            Extension::Dense(d) => d,
+        let theta = (t - step.t0) / step.h;
+        // Read in place: a copy of the extension (DOP853's 8 states) would
+        // cost more than the polynomial on every call that is covered.
+        match &step.extension {
+            Extension::Dense(d) => P::interpolate(d, theta),
             Extension::Stages { y0, stages } => {
-                let d = P::dense(sys, step.t0, &stages, &y0, y1, step.h);
+                let d = P::dense(sys, step.t0, stages, y0, y1, step.h);
                 step.extension = Extension::Dense(d);
-                d
+                P::interpolate(&d, theta)
             }
-        };
-        P::interpolate(&dense, (t - step.t0) / step.h)
+        }
     }
 
     /// Evaluates the last step's continuous extension now (with `sys`, the
