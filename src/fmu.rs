@@ -38,7 +38,11 @@ pub const AUTOMATIC: i32 = 5;
 /// landing scheme did and DOP853 two to three times less; from it up
 /// Dormand-Prince is the cheaper in the closed loop with StateFeedback
 /// (which lands every 1 ms: one step either way, 6 stages against 12), and
-/// the default must not make that loop slower.
+/// the default must not make that loop slower. So from it up Automatic
+/// lands with Dormand-Prince 5(4) and steps across with DOP853
+/// ([`FmuModel::switch_solver`]): the tutorial at the default tolerance
+/// 1240 -> 932 instructions per 1 ms call (callgrind), error 7.1e-9 ->
+/// 2.3e-9; F = sin(2 pi t) 2824 -> 2825.
 pub const AUTOMATIC_DOP853_BELOW: f64 = 1e-11;
 
 /// DOP853's steps are held to this fraction of the tolerance, so that the
@@ -395,6 +399,26 @@ impl FmuModel for InvertedPendulum {
                 let local = tolerance * LOCAL_TOLERANCE;
                 Solver::DormandPrince45(DormandPrince45::new(local, local))
             }
+        }
+    }
+
+    fn switch_solver(
+        &self,
+        tolerance: f64,
+        across: bool,
+        current: &Solver<State>,
+    ) -> Option<Solver<State>> {
+        // Automatic from AUTOMATIC_DOP853_BELOW up: DOP853 where the
+        // integrator steps across (its longer steps pay off over several
+        // calls), Dormand-Prince 5(4) where every step lands (one step per
+        // call either way, 6 stages against 12).
+        if self.solver != AUTOMATIC || tolerance < AUTOMATIC_DOP853_BELOW {
+            return None;
+        }
+        match (across, current) {
+            (true, Solver::Dop853(_)) | (false, Solver::DormandPrince45(_)) => None,
+            (true, _) => Some(dop853(tolerance)),
+            (false, _) => Some(self.solver(tolerance)),
         }
     }
 }

@@ -246,6 +246,10 @@ fn a_step_out_of_reach_ends_at_once_and_says_why() {
     // Rigid friction for the explicit method: its stable step is about
     // 2 (M + m) / b = 1.4e-6 s, so a 10 s step would take millions.
     let f = pendulum("stiff");
+    // Dormand-Prince 5(4) (Automatic takes DOP853 where it steps across,
+    // whose stiff steps do not settle for the forecast: it ends at the
+    // budget, without the hint).
+    assert_eq!(f.set_integer(&[vr("solver")], &[1]), fmi2OK);
     assert_eq!(f.set_real(&[vr("b")], &[1e6]), fmi2OK);
     assert_eq!(f.set_real(&[vr("v")], &[1.0]), fmi2OK);
     assert_eq!(f.setup(Some(1e-6), 0.0, None), fmi2OK);

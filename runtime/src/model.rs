@@ -182,6 +182,20 @@ pub trait FmuModel: Clone + Send + 'static {
     /// `tolerance`.
     fn solver(&self, tolerance: f64) -> Solver<Self::State>;
 
+    /// The integrator a Co-Simulation step needs instead of `current` when
+    /// the model takes another method for stepping across communication
+    /// points (`across`) than for landing ([`FmuModel::solver`]'s); `None`
+    /// (the default): keep `current`. It runs on every step that is not
+    /// covered by the last one: decide without building a solver.
+    fn switch_solver(
+        &self,
+        _tolerance: f64,
+        _across: bool,
+        _current: &Solver<Self::State>,
+    ) -> Option<Solver<Self::State>> {
+        None
+    }
+
     /// A bound the state must stay within in Co-Simulation, as a function
     /// of the state that is positive inside: the FMU stops where it reaches
     /// 0, located on the integrator's continuous extension (FMI 2.0: the

@@ -327,11 +327,13 @@ pub(crate) fn decode<M: FmuModel, St: MachineCode>(
     sim.model
         .check()
         .map_err(|e| format!("the serialized state's parameters are refused: {e}"))?;
-    // After initialization the integrator is the one the parameters select.
+    // After initialization the integrator is the one the parameters select
+    // (for landing or for stepping across).
+    let landing = sim.model.solver(sim.tolerance);
+    let across = sim.model.switch_solver(sim.tolerance, true, &landing);
     if state.initialized()
-        && !sim
-            .solver
-            .same_configuration(&sim.model.solver(sim.tolerance))
+        && !sim.solver.same_configuration(&landing)
+        && !across.is_some_and(|s| sim.solver.same_configuration(&s))
     {
         return Err(
             "the serialized state's solver differs from the one its parameters select".into(),

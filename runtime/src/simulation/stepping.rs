@@ -209,6 +209,17 @@ impl<M: FmuModel> Simulation<M> {
                 return Err(StepEnd::Reached);
             }
         }
+        // Another method for this kind of step: it starts afresh from here,
+        // from the step size the other had come to (not a first-step
+        // estimate toward this step's end, which would hold a landing
+        // method to the communication step).
+        if let Some(mut solver) = self
+            .model
+            .switch_solver(self.tolerance, !land, &self.solver)
+        {
+            solver.take_step_size(self.solver.next_step_size());
+            self.solver = solver;
+        }
         match self.solver.position() {
             Some((t, _)) if t >= t0 || same_time(t, t0) => {}
             _ => {

@@ -394,6 +394,20 @@ impl<S: StateVector> Solver<S> {
         }
     }
 
+    /// Takes `h` (s) as the next step size to try, if positive (RK4 keeps
+    /// its fixed step): for a method that takes over from another.
+    #[inline]
+    pub(crate) fn take_step_size(&mut self, h: f64) {
+        if h > 0.0 {
+            match self {
+                Solver::DormandPrince45(s) => s.0.h = h,
+                Solver::Dop853(s) => s.0.h = h,
+                Solver::Rosenbrock23(s) => s.0.h = h,
+                Solver::Rk4(_) => {}
+            }
+        }
+    }
+
     /// The size of the last accepted step, s; `None` without one (RK4:
     /// its fixed step).
     #[inline]
