@@ -25,7 +25,9 @@ fn at_two_seconds(name: &str, solver: &str) -> Fmu {
 
 #[test]
 fn get_set_and_serialized_states_replay_bit_identically() {
-    for solver in ["DormandPrince45", "RK4", "DOP853"] {
+    // Automatic: at 2 s it steps across with DOP853, which its parameters
+    // select for that (it lands with Dormand-Prince 5(4)).
+    for solver in ["DormandPrince45", "RK4", "DOP853", "Automatic"] {
         let f = at_two_seconds("first", solver);
         let mut s: fmi2FMUstate = ptr::null_mut();
         assert_eq!(f.get_state(&mut s), fmi2OK);
@@ -365,7 +367,9 @@ fn coarse_run(f: &Fmu, from: usize, n: usize) -> Vec<[u64; 4]> {
 
 #[test]
 fn solver_memory_is_part_of_the_state() {
-    for solver in ["DormandPrince45", "RK4", "DOP853"] {
+    // Automatic: at 2 s it steps across with DOP853, which its parameters
+    // select for that (it lands with Dormand-Prince 5(4)).
+    for solver in ["DormandPrince45", "RK4", "DOP853", "Automatic"] {
         let f = pendulum("coarse");
         f.set_solver(solver);
         f.init_with(Some(1e-12), 0.0, None);
