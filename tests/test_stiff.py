@@ -82,7 +82,10 @@ def test_unreachable_step_is_a_bounded_discard(model, solver):
     from fmpy.fmi2 import fmi2LastSuccessfulTime, fmi2Terminated
 
     last = s.fmu.getRealStatus(fmi2LastSuccessfulTime)
-    assert 0.0 < last < 1e4
+    if solver == RK4:  # a fixed step makes the forecast exact: refused before any step
+        assert last == 0.0
+    else:  # the error-controlled pair learns its step size first
+        assert 0.0 < last < 1e4
     assert s.fmu.getBooleanStatus(fmi2Terminated)
     assert all(np.isfinite(s.get("x", "v", "theta", "omega")))
     s.free()
