@@ -213,6 +213,7 @@ impl<S: StateVector> Embedded<S> for Dop853Method {
         beta: 0.0,
         reject_max: 1.0,
     };
+    const ORDER: f64 = 8.0;
     type Prepared = ();
     /// k1, k6 .. k13 (k2 .. k5 have no weight in the extension; k13 is the
     /// derivative at the end).
@@ -403,18 +404,6 @@ impl<S: StateVector> Embedded<S> for Dop853Method {
         let s1 = 1.0 - theta;
         let inner = r[4] + (r[5] + (r[6] + r[7] * theta) * s1) * theta;
         r[0] + (r[1] + (r[2] + (r[3] + inner * s1) * theta) * s1) * theta
-    }
-
-    /// Hairer's HINIT for order 8.
-    fn initial_step<O: OdeSystem<S>>(
-        sys: &mut O,
-        tol: &Tolerance,
-        t: f64,
-        y: &S,
-        k1: &S,
-        t_end: f64,
-    ) -> f64 {
-        super::driver::hairer_initial_step(sys, tol, t, y, k1, t_end, 8.0)
     }
 }
 

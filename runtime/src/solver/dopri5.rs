@@ -69,6 +69,7 @@ impl<S: StateVector> Embedded<S> for Dopri5 {
         beta: 0.04,
         reject_max: 1.0,
     };
+    const ORDER: f64 = 5.0;
     type Prepared = ();
     /// k1, k3, k4, k5, k6, k7 (k2 has no weight in the extension).
     type Stages = [S; 6];
@@ -135,18 +136,6 @@ impl<S: StateVector> Embedded<S> for Dopri5 {
     fn interpolate(r: &[S; 5], theta: f64) -> S {
         let s1 = 1.0 - theta;
         r[0] + (r[1] + (r[2] + (r[3] + r[4] * s1) * theta) * s1) * theta
-    }
-
-    /// Hairer's HINIT.
-    fn initial_step<O: OdeSystem<S>>(
-        sys: &mut O,
-        tol: &Tolerance,
-        t: f64,
-        y: &S,
-        k1: &S,
-        t_end: f64,
-    ) -> f64 {
-        super::driver::hairer_initial_step(sys, tol, t, y, k1, t_end, 5.0)
     }
 }
 

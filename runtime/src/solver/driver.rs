@@ -77,15 +77,44 @@ pub(crate) trait Embedded<S: StateVector>: Copy {
         step: TrialStep<'_, S>,
     ) -> Trial<S, Self::Stages>;
 
-    /// The first step size from `(t, y)` with `f0 = f(t, y)` toward `t_end`.
+    /// The order `initial_step` sizes the first step for.
+    const ORDER: f64;
+
+    /// The first step size from `(t, y)` with `k1 = f(t, y)` toward `t_end`:
+    /// Hairer's HINIT for a method of order [`Embedded::ORDER`].
     fn initial_step<O: OdeSystem<S>>(
         sys: &mut O,
         tol: &Tolerance,
         t: f64,
         y: &S,
-        f0: &S,
+        k1: &S,
         t_end: f64,
-    ) -> f64;
+    ) -> f64 {
+        let span = t_end - t;
+        let d0 = tol.norm(y, y, y);
+        let d1 = tol.norm(k1, y, y);
+        let h0 = if d0 < 1e-5 || d1 < 1e-5 {
+            1e-6
+        } else {
+            0.01 * d0 / d1
+        };
+        let h0 = h0.min(span);
+        let k2 = sys.f(t + h0, &(*y + *k1 * h0));
+        let d2 = tol.norm(&(k2 - *k1), y, y) / h0;
+        let dmax = d1.max(d2);
+        let h1 = if dmax <= 1e-15 {
+            (h0 * 1e-3).max(1e-6)
+        } else {
+            (0.01 / dmax).powf(1.0 / Self::ORDER)
+        };
+        let h = (100.0 * h0).min(h1);
+        match h.is_finite() && h > 0.0 {
+            true => h,
+            // Without a usable estimate: the whole span, if it has an end.
+            false if span.is_finite() => span,
+            false => 1e-6,
+        }
+    }
 
     /// The continuous extension of an accepted step of size `h` from
     /// `(t0, y0)` to `y1` (DOP853 evaluates `sys` for it; the system must be
@@ -264,43 +293,6 @@ mod fast {
             assert_eq!(super::exp2(f64::NEG_INFINITY), 0.0);
             assert!((super::log2(f64::MIN_POSITIVE / 4.0) + 1024.0).abs() < 1e-4);
         }
-    }
-}
-
-/// Hairer's HINIT: the first step size from `(t, y)` with `k1 = f(t, y)`
-/// toward `t_end` for a method of order `order`.
-pub(crate) fn hairer_initial_step<S: StateVector, O: OdeSystem<S>>(
-    sys: &mut O,
-    tol: &Tolerance,
-    t: f64,
-    y: &S,
-    k1: &S,
-    t_end: f64,
-    order: f64,
-) -> f64 {
-    let span = t_end - t;
-    let d0 = tol.norm(y, y, y);
-    let d1 = tol.norm(k1, y, y);
-    let h0 = if d0 < 1e-5 || d1 < 1e-5 {
-        1e-6
-    } else {
-        0.01 * d0 / d1
-    };
-    let h0 = h0.min(span);
-    let k2 = sys.f(t + h0, &(*y + *k1 * h0));
-    let d2 = tol.norm(&(k2 - *k1), y, y) / h0;
-    let dmax = d1.max(d2);
-    let h1 = if dmax <= 1e-15 {
-        (h0 * 1e-3).max(1e-6)
-    } else {
-        (0.01 / dmax).powf(1.0 / order)
-    };
-    let h = (100.0 * h0).min(h1);
-    match h.is_finite() && h > 0.0 {
-        true => h,
-        // Without a usable estimate: the whole span, if it has an end.
-        false if span.is_finite() => span,
-        false => 1e-6,
     }
 }
 

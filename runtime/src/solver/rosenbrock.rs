@@ -34,6 +34,7 @@ impl<S: StateVector> Embedded<S> for Ros23 {
         beta: 0.0,
         reject_max: 0.5,
     };
+    const ORDER: f64 = 2.0;
     type Prepared = S::Factored;
     /// k1, k2.
     type Stages = [S; 2];
