@@ -19,6 +19,8 @@
 #[allow(dead_code)]
 #[path = "communication/builds.rs"]
 mod builds;
+#[path = "communication/coupling.rs"]
+mod coupling;
 
 use std::f64::consts::{PI, TAU};
 
@@ -29,6 +31,7 @@ use fmu_test_support::reference;
 use nalgebra::Vector4;
 
 use builds::Build;
+use coupling::step_closed_loop;
 
 const ROUNDS: usize = 9;
 /// s: the tutorial's communication step and stop time.
@@ -101,19 +104,7 @@ fn closed_loop(v: Variant) {
     p.set(&["theta"], &[PI + 0.1]);
     p.init_with(v.tolerance, 0.0, Some(STOP));
     let c = started(v.build.controller, None, None);
-    let measured = ["x", "v", "phi", "omega"];
-    let (from, to) = (measured.map(|n| p.vr(n)), measured.map(|n| c.vr(n)));
-    let (f_out, f_in) = ([c.vr("F")], [p.vr("F")]);
-    let (mut y, mut force) = ([0.0; 4], [0.0]);
-    for k in 0..STEPS {
-        let t = k as f64 * H;
-        p.get_real_into(&from, &mut y);
-        c.set_real(&to, &y);
-        assert_eq!(c.do_step(t, H), fmi2Status::fmi2OK);
-        c.get_real_into(&f_out, &mut force);
-        p.set_real(&f_in, &force);
-        assert_eq!(p.do_step(t, H), fmi2Status::fmi2OK, "{:?}", p.records());
-    }
+    step_closed_loop(&p, &c, STEPS, H);
 }
 
 /// Best CPU time per 1 ms step (ns) of each variant's `run`, interleaved.

@@ -8,6 +8,7 @@
 //! trees' FMUs, a few minutes). The measurements run pinned to one CPU.
 
 mod builds;
+mod coupling;
 
 use std::f64::consts::{PI, TAU};
 
@@ -16,6 +17,7 @@ use fmu_test_support::harness::{Fmu, LoadedFmu, fmi2CoSimulation, fmi2Status};
 use fmu_test_support::reference;
 
 use builds::{Baseline, Build};
+use coupling::step_closed_loop;
 
 const ROUNDS: usize = 9;
 /// s: the tutorial's communication step and stop time.
@@ -95,21 +97,10 @@ fn tutorial_error(fmu: &'static LoadedFmu, tolerance: Option<f64>) -> f64 {
 fn closed_loop(b: Build) -> f64 {
     let p = started(b.pendulum, None, STOP, &[("theta", PI + 0.1)]);
     let c = started(b.controller, None, STOP, &[]);
-    let measured = ["x", "v", "phi", "omega"];
-    let (from, to) = (measured.map(|n| p.vr(n)), measured.map(|n| c.vr(n)));
-    let (f_out, f_in) = ([c.vr("F")], [p.vr("F")]);
-    let (mut y, mut force) = ([0.0; 4], [0.0]);
-    for k in 0..STEPS {
-        let t = k as f64 * H;
-        p.get_real_into(&from, &mut y);
-        c.set_real(&to, &y);
-        assert_eq!(c.do_step(t, H), fmi2Status::fmi2OK);
-        c.get_real_into(&f_out, &mut force);
-        p.set_real(&f_in, &force);
-        assert_eq!(p.do_step(t, H), fmi2Status::fmi2OK, "{:?}", p.records());
-    }
-    p.get_real_into(&from, &mut y);
-    y[2]
+    step_closed_loop(&p, &c, STEPS, H);
+    let mut phi = [0.0];
+    p.get_real_into(&[p.vr("phi")], &mut phi);
+    phi[0]
 }
 
 /// Best CPU time per item (ns) of each build's `run`, interleaved.
