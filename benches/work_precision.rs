@@ -25,7 +25,7 @@ mod coupling;
 use std::f64::consts::{PI, TAU};
 
 use fmu_runtime::solver::{Dop853, Ode, Solver};
-use fmu_test_support::bench::{best_of_interleaved, pin_to_one_cpu};
+use fmu_test_support::bench::{best_ns_per_item, pin_to_one_cpu};
 use fmu_test_support::harness::{Fmu, LoadedFmu, fmi2Status};
 use fmu_test_support::reference;
 use nalgebra::Vector4;
@@ -105,20 +105,6 @@ fn closed_loop(v: Variant) {
     p.init_with(v.tolerance, 0.0, Some(STOP));
     let c = started(v.build.controller, None, None);
     step_closed_loop(&p, &c, STEPS, H);
-}
-
-/// Best CPU time per 1 ms step (ns) of each variant's `run`, interleaved.
-fn side_by_side(variants: &[Variant], run: impl Fn(Variant)) -> Vec<f64> {
-    let run = &run;
-    let mut boxed: Vec<Box<dyn FnMut() + '_>> = variants
-        .iter()
-        .map(|&v| Box::new(move || run(v)) as Box<dyn FnMut()>)
-        .collect();
-    let mut refs: Vec<&mut dyn FnMut()> = boxed.iter_mut().map(|v| &mut **v as _).collect();
-    best_of_interleaved(ROUNDS, &mut refs)
-        .into_iter()
-        .map(|s| s * 1e9 / STEPS as f64)
-        .collect()
 }
 
 /// The tutorial's max error in x and theta over every communication point,
@@ -245,14 +231,14 @@ fn main() {
         pinned.map_or("not pinned".into(), |c| format!("pinned to CPU {c}")),
         load()
     );
-    let tutorial = side_by_side(&variants, |v| {
+    let tutorial = best_ns_per_item(ROUNDS, &variants, STEPS, |v| {
         let f = started(v.build.pendulum, v.tolerance, v.solver);
         open_loop(&f, pulse, |_, _| {}).expect("as before");
     });
     let load_tutorial = load();
-    let closed = side_by_side(&variants, closed_loop);
+    let closed = best_ns_per_item(ROUNDS, &variants, STEPS, closed_loop);
     let load_closed = load();
-    let sine = side_by_side(&variants[..fixed], |v| {
+    let sine = best_ns_per_item(ROUNDS, &variants[..fixed], STEPS, |v| {
         let f = started(v.build.pendulum, v.tolerance, v.solver);
         open_loop(&f, |t| (TAU * t).sin(), |_, _| {}).expect("the sine input");
     });

@@ -12,7 +12,7 @@ mod coupling;
 
 use std::f64::consts::{PI, TAU};
 
-use fmu_test_support::bench::{best_of_interleaved, pin_to_one_cpu};
+use fmu_test_support::bench::{best_ns_per_item, pin_to_one_cpu};
 use fmu_test_support::harness::{Fmu, LoadedFmu, fmi2CoSimulation, fmi2Status};
 use fmu_test_support::reference;
 
@@ -103,20 +103,6 @@ fn closed_loop(b: Build) -> f64 {
     phi[0]
 }
 
-/// Best CPU time per item (ns) of each build's `run`, interleaved.
-fn side_by_side(builds: &[Build], items: usize, run: impl Fn(Build)) -> Vec<f64> {
-    let run = &run;
-    let mut variants: Vec<Box<dyn FnMut() + '_>> = builds
-        .iter()
-        .map(|&b| Box::new(move || run(b)) as Box<dyn FnMut()>)
-        .collect();
-    let mut refs: Vec<&mut dyn FnMut()> = variants.iter_mut().map(|v| &mut **v as _).collect();
-    best_of_interleaved(ROUNDS, &mut refs)
-        .into_iter()
-        .map(|s| s * 1e9 / items as f64)
-        .collect()
-}
-
 /// Prints one row per build, with its ratio to the first (the baseline).
 fn report(title: &str, builds: &[Build], ns: &[f64]) {
     println!("{title}");
@@ -166,7 +152,7 @@ fn table(base: Option<&Baseline>, builds: &[Build], new: Build) {
                 |_, _| {},
             );
         };
-        let ns = side_by_side(builds, 1, run);
+        let ns = best_ns_per_item(ROUNDS, builds, 1, run);
         let per_s = |ns: f64| ns * 1e-6 / simulated;
         // The new FMU's count, from its log (logging on: not timed).
         let f = new.pendulum.instance("count", fmi2CoSimulation, true);
@@ -238,7 +224,7 @@ fn main() {
     println!(
         "CPU time per 1 ms fmi2DoStep through the exported C API, best of {ROUNDS} interleaved rounds of 10 s:"
     );
-    let ns = side_by_side(&builds, STEPS, |b| {
+    let ns = best_ns_per_item(ROUNDS, &builds, STEPS, |b| {
         let f = started(b.pendulum, None, STOP, &[]);
         open_loop(&f, H, H, STEPS - 1, pulse, |_, _| {});
     });
@@ -247,12 +233,12 @@ fn main() {
         &builds,
         &ns,
     );
-    let ns = side_by_side(&builds, STEPS, |b| {
+    let ns = best_ns_per_item(ROUNDS, &builds, STEPS, |b| {
         let f = started(b.pendulum, None, STOP, &[]);
         open_loop(&f, H, H, STEPS - 1, |t| (TAU * t).sin(), |_, _| {});
     });
     report("F = sin(2 pi t), set at every step:", &builds, &ns);
-    let ns = side_by_side(&builds, STEPS, |b| {
+    let ns = best_ns_per_item(ROUNDS, &builds, STEPS, |b| {
         closed_loop(b);
     });
     report(

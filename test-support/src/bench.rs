@@ -36,6 +36,27 @@ pub fn best_of_interleaved(rounds: usize, variants: &mut [&mut dyn FnMut()]) -> 
     best
 }
 
+/// The least CPU time per item (ns) of `run` on each of `variants`, a run
+/// doing `items` items, the variants interleaved over `rounds` rounds (see
+/// [`best_of_interleaved`]).
+pub fn best_ns_per_item<V: Copy>(
+    rounds: usize,
+    variants: &[V],
+    items: usize,
+    run: impl Fn(V),
+) -> Vec<f64> {
+    let run = &run;
+    let mut boxed: Vec<Box<dyn FnMut() + '_>> = variants
+        .iter()
+        .map(|&v| Box::new(move || run(v)) as Box<dyn FnMut() + '_>)
+        .collect();
+    let mut refs: Vec<&mut dyn FnMut()> = boxed.iter_mut().map(|v| &mut **v as _).collect();
+    best_of_interleaved(rounds, &mut refs)
+        .into_iter()
+        .map(|s| s * 1e9 / items as f64)
+        .collect()
+}
+
 /// Pins the calling thread to one CPU of those it may run on (the last):
 /// figures steadier than when the scheduler moves it. Builds run before,
 /// so that they keep every CPU.
