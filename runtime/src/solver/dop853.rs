@@ -214,17 +214,12 @@ impl<S: StateVector> Embedded<S> for Dop853Method {
         reject_max: 1.0,
     };
     const ORDER: f64 = 8.0;
-    type Prepared = ();
+    explicit_pair!();
     /// k1, k6 .. k13 (k2 .. k5 have no weight in the extension; k13 is the
     /// derivative at the end).
     type Stages = [S; 9];
     /// Hairer's rcont1 .. rcont8.
     type Dense = [S; 8];
-
-    #[inline]
-    fn prepare<O: OdeSystem<S>>(_: &mut O, _: f64, _: &S, _: f64) -> Result<(), Unprepared> {
-        Ok(())
-    }
 
     #[inline]
     fn trial<O: OdeSystem<S>>(

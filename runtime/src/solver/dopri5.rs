@@ -70,16 +70,11 @@ impl<S: StateVector> Embedded<S> for Dopri5 {
         reject_max: 1.0,
     };
     const ORDER: f64 = 5.0;
-    type Prepared = ();
+    explicit_pair!();
     /// k1, k3, k4, k5, k6, k7 (k2 has no weight in the extension).
     type Stages = [S; 6];
     /// Hairer's rcont1 .. rcont5.
     type Dense = [S; 5];
-    #[inline]
-    fn prepare<O: OdeSystem<S>>(_: &mut O, _: f64, _: &S, _: f64) -> Result<(), Unprepared> {
-        Ok(())
-    }
-
     #[inline]
     fn trial<O: OdeSystem<S>>(
         sys: &mut O,

@@ -34,6 +34,19 @@ macro_rules! error_controlled {
     };
 }
 
+/// In an [`Embedded`] impl: the method needs nothing prepared beyond `f`
+/// (an explicit pair).
+macro_rules! explicit_pair {
+    () => {
+        type Prepared = ();
+
+        #[inline]
+        fn prepare<O: OdeSystem<S>>(_: &mut O, _: f64, _: &S, _: f64) -> Result<(), Unprepared> {
+            Ok(())
+        }
+    };
+}
+
 mod dop853;
 mod dopri5;
 mod driver;
