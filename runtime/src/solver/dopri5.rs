@@ -180,15 +180,9 @@ mod tests {
     fn tolerance_is_honoured_and_steps_land_exactly() {
         let mut errors = vec![];
         for tol in [1e-4, 1e-7, 1e-10] {
-            let mut dp = Solver::DormandPrince45(DormandPrince45::new(tol, tol));
-            let (mut t, mut y) = (0.0, Vector2::new(1.0, 0.0));
-            for i in 1..=10 {
-                let t_end = i as f64;
-                dp.advance(&mut Ode(oscillator), &mut t, &mut y, t_end)
-                    .unwrap();
-                assert_eq!(t, t_end);
-            }
-            let e = (y - oscillator_exact(t)).amax();
+            let e = oscillator_error_landing_each_second(Solver::DormandPrince45(
+                DormandPrince45::new(tol, tol),
+            ));
             errors.push(e);
             assert!(e < 1e3 * tol, "tol {tol}: error {e}");
         }

@@ -3,7 +3,7 @@
 
 use nalgebra::Vector2;
 
-use super::Tolerance;
+use super::{Ode, Solver, Tolerance};
 
 /// y'' = -y, y(0) = (1, 0): exact solution (cos t, -sin t).
 pub fn oscillator(_t: f64, y: &Vector2<f64>) -> Vector2<f64> {
@@ -12,6 +12,20 @@ pub fn oscillator(_t: f64, y: &Vector2<f64>) -> Vector2<f64> {
 
 pub fn oscillator_exact(t: f64) -> Vector2<f64> {
     Vector2::new(t.cos(), -t.sin())
+}
+
+/// The oscillator with `solver` from t = 0, asked to land on t = 1, 2, ..
+/// 10 s in turn (asserting that it does each time): the max error at the end.
+pub fn oscillator_error_landing_each_second(mut solver: Solver<Vector2<f64>>) -> f64 {
+    let (mut t, mut y) = (0.0, Vector2::new(1.0, 0.0));
+    for i in 1..=10 {
+        let t_end = i as f64;
+        solver
+            .advance(&mut Ode(oscillator), &mut t, &mut y, t_end)
+            .unwrap();
+        assert_eq!(t, t_end);
+    }
+    (y - oscillator_exact(t)).amax()
 }
 
 /// A non-autonomous, nonlinear scalar problem in two components:
