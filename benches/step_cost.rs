@@ -32,7 +32,16 @@ struct Method {
     stages: usize,
     /// The fraction of the tolerance its steps are held to.
     local: f64,
-    solver: fn() -> Solver<State>,
+    /// The integrator with this relative and absolute tolerance.
+    new: fn(f64) -> Solver<State>,
+}
+
+impl Method {
+    /// The integrator at the FMU's local tolerance: `local` of [`TOLERANCE`].
+    fn solver(&self) -> Solver<State> {
+        let local = TOLERANCE * self.local;
+        (self.new)(local)
+    }
 }
 
 const METHODS: [Method; 2] = [
@@ -40,19 +49,13 @@ const METHODS: [Method; 2] = [
         name: "Dormand-Prince 5(4)",
         stages: 6,
         local: LOCAL_TOLERANCE,
-        solver: || {
-            let local = TOLERANCE * LOCAL_TOLERANCE;
-            Solver::DormandPrince45(DormandPrince45::new(local, local))
-        },
+        new: |tol| Solver::DormandPrince45(DormandPrince45::new(tol, tol)),
     },
     Method {
         name: "DOP853",
         stages: 12,
         local: DOP853_LOCAL_TOLERANCE,
-        solver: || {
-            let local = TOLERANCE * DOP853_LOCAL_TOLERANCE;
-            Solver::Dop853(Dop853::new(local, local))
-        },
+        new: |tol| Solver::Dop853(Dop853::new(tol, tol)),
     },
 ];
 
@@ -80,7 +83,7 @@ fn main() {
     }
     for m in &METHODS {
         let mut states = Vec::new();
-        free_motion((m.solver)(), &p, |y| states.push(*y));
+        free_motion(m.solver(), &p, |y| states.push(*y));
         // HINIT's two right-hand sides at the start, then `stages` per step.
         let steps = (states.len() - 2) / m.stages;
         println!(
@@ -91,7 +94,7 @@ fn main() {
             states.len()
         );
         let mut integrate = || {
-            black_box(free_motion((m.solver)(), &p, |_| {}));
+            black_box(free_motion(m.solver(), &p, |_| {}));
         };
         // Each evaluation waits for the one before, as the stages of a step
         // do (`+ d * 0.0` is a true dependency: the compiler may not drop it).
