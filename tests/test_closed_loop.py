@@ -110,19 +110,18 @@ def test_lqr_gains_equal_the_controller_defaults(figures):
 @pytest.fixture(scope="module")
 def runs():
     _need_fmus()
+    exp = CL.Experiment(h=H_COMM, t_end=T_END)
     return {
-        "own": CL.run_own(h=H_COMM, t_end=T_END),
-        "own gauss-seidel": CL.run_own(h=H_COMM, t_end=T_END, coupling="gauss-seidel"),
-        "own derivatives": CL.run_own(h=H_COMM, t_end=T_END, derivatives=True),
-        "own gauss-seidel derivatives": CL.run_own(
-            h=H_COMM, t_end=T_END, derivatives=True, coupling="gauss-seidel"
-        ),
-        "libcosim": CL.run_libcosim(h=H_COMM, t_end=T_END),
-        "ssp": CL.run_ssp(h=H_COMM, t_end=T_END),
-        "container": CL.run_container(h=H_COMM, t_end=T_END),
+        "own": CL.run_own(exp),
+        "own gauss-seidel": CL.run_own(exp, coupling="gauss-seidel"),
+        "own derivatives": CL.run_own(exp, derivatives=True),
+        "own gauss-seidel derivatives": CL.run_own(exp, derivatives=True, coupling="gauss-seidel"),
+        "libcosim": CL.run_libcosim(exp),
+        "ssp": CL.run_ssp(exp),
+        "container": CL.run_container(exp),
         # like-with-like twins of libcosim and of the container, on our own master
-        "own lagged": CL.run_own(h=H_COMM, t_end=T_END, lagged=True),
-        "own r late": CL.run_own(h=H_COMM, t_end=T_END, r_step_time=1.0 + H_COMM),
+        "own lagged": CL.run_own(exp, lagged=True),
+        "own r late": CL.run_own(exp, r_step_time=1.0 + H_COMM),
     }
 
 
@@ -254,7 +253,7 @@ def test_ssp_theta_binding_is_not_applied_by_libcosim():
     runner sets it with real_initial_value.  If this fails, libcosim now applies it and the
     workaround in closed_loop.run_ssp can go."""
     _need_fmus()
-    res = CL.run_ssp(h=H_COMM, t_end=0.01, set_theta=False)
+    res = CL.run_ssp(CL.Experiment(h=H_COMM, t_end=0.01), set_theta=False)
     assert res.status == "ok"
     assert res.theta[0] == math.pi and np.all(res.phi == 0.0)
 
@@ -264,9 +263,10 @@ def test_ssp_theta_binding_is_not_applied_by_libcosim():
 
 def test_container_fmu_validates_and_simulates(tmp_path):
     _need_fmus()
-    fmu = CL.build_container(tmp_path / "ClosedLoopContainer.fmu")
+    exp = CL.Experiment(h=H_COMM, t_end=2.0)
+    fmu = CL.build_container(tmp_path / "ClosedLoopContainer.fmu", exp)
     assert validate_fmu(str(fmu)) == []
-    res = CL.run_container(h=H_COMM, t_end=2.0, fmu=fmu)
+    res = CL.run_container(exp, fmu=fmu)
     assert res.status == "ok" and res.t[-1] == pytest.approx(2.0)
     assert abs(res.phi[0] - 0.1) < 1e-12  # theta0 reached the pendulum
 

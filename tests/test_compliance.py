@@ -98,7 +98,9 @@ def ssp() -> Path:
 
 @pytest.fixture(scope="module")
 def container(tmp_path_factory, pendulum, controller) -> Path:
-    return CL.build_container(tmp_path_factory.mktemp("container") / "ClosedLoopContainer.fmu")
+    return CL.build_container(
+        tmp_path_factory.mktemp("container") / "ClosedLoopContainer.fmu", CL.Experiment()
+    )
 
 
 @pytest.fixture(scope="module")

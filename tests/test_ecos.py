@@ -170,7 +170,7 @@ def test_ecos_ssp_matches_the_reference_of_its_coupling(ecos_ssp, figures):
     assert ex < EXACT and ep < EXACT
     assert 1e-5 < zx < 2e-3 and 1e-5 < zp < 3e-3
     # like with like: libcosim couples the same way
-    lib = CL.run_libcosim(h=H, t_end=T_END)
+    lib = CL.run_libcosim(CL.Experiment(h=H, t_end=T_END))
     dx = float(np.abs(res.x - lib.x).max())
     dp = float(np.abs(res.phi - lib.phi).max())
     figures("[ecos ssp] vs [libcosim]: max |dx|, |dphi|", f"{dx:.1e}, {dp:.1e}")

@@ -21,7 +21,7 @@ FMAX, PHI_MAX, T_END = 1.0, 0.5, 3.0
 
 
 def main(master):
-    res = CL.RUNNERS[master](h=1e-3, t_end=T_END, fmax=FMAX, phi_max=PHI_MAX)
+    res = CL.RUNNERS[master](CL.Experiment(t_end=T_END, fmax=FMAX, phi_max=PHI_MAX))
     last = {}
     if res.t.size:
         last = {"t": float(res.t[-1]), "x": float(res.x[-1]), "phi": float(res.phi[-1])}

@@ -60,14 +60,15 @@ def command(a) -> int:
             n = int(round(T_END / h))
             ref_c = ref.continuous(np.arange(n + 1) * h)
             ref_z = ref.zoh(h, T_END)[0]
+            exp = CL.Experiment(h=h, t_end=T_END)
             runs = [
-                ("own, F held", CL.run_own(h=h, t_end=T_END)),
-                ("own, derivatives", CL.run_own(h=h, t_end=T_END, derivatives=True)),
+                ("own, F held", CL.run_own(exp)),
+                ("own, derivatives", CL.run_own(exp, derivatives=True)),
             ]
             if not a.no_others:
-                runs.append(("libcosim", CL.run_libcosim(h=h, t_end=T_END)))
-                fmu = CL.build_container(Path(tmp) / f"c{n}.fmu", h=h)
-                runs.append(("fmpy container", CL.run_container(h=h, t_end=T_END, fmu=fmu)))
+                runs.append(("libcosim", CL.run_libcosim(exp)))
+                fmu = CL.build_container(Path(tmp) / f"c{n}.fmu", exp)
+                runs.append(("fmpy container", CL.run_container(exp, fmu=fmu)))
             for name, res in runs:
                 rows.append((h, name, res.status, *errors(res, ref_c), *errors(res, ref_z)))
     print(

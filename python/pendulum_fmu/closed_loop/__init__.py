@@ -43,13 +43,15 @@ declared type and checked against its declared bounds; every value is then offer
 FMUs themselves before a master gets it (pendulum_fmu.admission: libcosim would abort the
 process on a refusal).
 
-Modules: masters (the four runs; from Python: run_own, run_libcosim, run_ssp, run_container
-return master.Result, settling(res) the figures), figure (the figure), cli (the command).
+Modules: masters (the four runs; from Python: run_own, run_libcosim, run_ssp, run_container take
+an Experiment and return master.Result, settling(res) the figures), figure (the figure), cli
+(the command).
 """
 
 from pendulum_fmu.closed_loop.masters import (
     MASTERS,
     RUNNERS,
+    Experiment,
     build_container,
     run_container,
     run_libcosim,
@@ -62,6 +64,7 @@ from pendulum_fmu.master import Result
 __all__ = [
     "MASTERS",
     "RUNNERS",
+    "Experiment",
     "Result",
     "build_container",
     "run_container",

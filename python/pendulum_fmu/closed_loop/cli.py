@@ -120,6 +120,7 @@ def command(a) -> int:
         MASTERS,
         NOISE_NOTE,
         RUNNERS,
+        Experiment,
         monolithic,
         settling,
     )
@@ -131,14 +132,15 @@ def command(a) -> int:
         print(f"{a.prog}: {problem}", file=sys.stderr)
         return 2
     pp, cp = check(a, masters)
+    exp = Experiment(h=a.h, t_end=a.t_end, pendulum_params=pp, controller_params=cp)
     results, rc, noise = {}, 0, 0
     for m in masters:
-        kw = dict(h=a.h, t_end=a.t_end, pendulum_params=pp, controller_params=cp)
+        kw = {}
         if m == "own":
             kw.update(derivatives=a.derivatives, coupling=a.coupling, lagged=a.lagged)
         label = m + (" (derivatives)" if m == "own" and a.derivatives else "")
         try:
-            res = RUNNERS[m](**kw)
+            res = RUNNERS[m](exp, **kw)
         except Exception as e:  # a master's own failure: one line, the others still run
             if isinstance(e, ModuleNotFoundError) and extras.missing(e) is not None:
                 raise  # an extra not installed: cli.main says which, in one line

@@ -10,6 +10,8 @@ import shutil
 import sys
 import tempfile
 import uuid
+from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -25,22 +27,35 @@ MASTERS = ("own", "libcosim", "container", "ssp")
 # ---- own master -------------------------------------------------------------------------
 
 
-def parameters(fmax=None, phi_max=None, pendulum_params=None, controller_params=None):
-    """(pendulum's, controller's) parameters: the dicts given, with phiMax = phi_max and
-    Fmax = fmax where those are given."""
-    pp, cp = dict(pendulum_params or {}), dict(controller_params or {})
-    if phi_max is not None:
-        pp["phiMax"] = float(phi_max)
-    if fmax is not None:
-        cp["Fmax"] = float(fmax)
-    return pp, cp
+@dataclass(frozen=True)
+class Experiment:
+    """The closed-loop experiment that every master runs: communication step h (s), stop
+    time t_end (s), the controller's force bound fmax (N, parameter Fmax) and the pendulum's
+    bound phi_max (rad, parameter phiMax) where given, and the start values of further
+    parameters of the pendulum and the controller, by name."""
+
+    h: float = 1e-3
+    t_end: float = 10.0
+    fmax: float | None = None
+    phi_max: float | None = None
+    pendulum_params: Mapping[str, object] | None = None
+    controller_params: Mapping[str, object] | None = None
+
+    def parameters(self) -> tuple[dict, dict]:
+        """(pendulum's, controller's) parameters: the mappings given, with phiMax = phi_max
+        and Fmax = fmax where those are given."""
+        pp, cp = dict(self.pendulum_params or {}), dict(self.controller_params or {})
+        if self.phi_max is not None:
+            pp["phiMax"] = float(self.phi_max)
+        if self.fmax is not None:
+            cp["Fmax"] = float(self.fmax)
+        return pp, cp
 
 
-def run_own(
-    h=1e-3, t_end=10.0, fmax=None, phi_max=None, pendulum_params=None, controller_params=None, **kw
-) -> Result:
-    pp, cp = parameters(fmax, phi_max, pendulum_params, controller_params)
-    return master.run(h=h, t_end=t_end, pendulum_params=pp, controller_params=cp, **kw)
+def run_own(exp: Experiment, **kw) -> Result:
+    """The own master (pendulum_fmu.master.run); kw: its further options."""
+    pp, cp = exp.parameters()
+    return master.run(h=exp.h, t_end=exp.t_end, pendulum_params=pp, controller_params=cp, **kw)
 
 
 # ---- libcosim -----------------------------------------------------------------------------
@@ -168,17 +183,15 @@ def known_noise_hidden(info: dict):
         info["noise"] = info.get("noise", 0) + n
 
 
-def run_libcosim(
-    h=1e-3, t_end=10.0, fmax=None, phi_max=None, pendulum_params=None, controller_params=None
-) -> Result:
+def run_libcosim(exp: Experiment) -> Result:
     """libcosim's fixed-step algorithm, execution built by hand.  Note: libcosim aborts the
     whole process when an FMU returns fmi2Error during initialization: check the values
     first (pendulum_fmu.admission), as `pendulum-fmu closed-loop` does, or run such cases in
     a subprocess.  Its known noise is hidden; Result.info["noise"] counts it."""
-    pp, cp = parameters(fmax, phi_max, pendulum_params, controller_params)
+    pp, cp = exp.parameters()
     info = {}
     with known_noise_hidden(info):
-        res = _run_libcosim(h, t_end, pp, cp)
+        res = _run_libcosim(exp.h, exp.t_end, pp, cp)
     res.info.update(info)
     return res
 
@@ -205,31 +218,22 @@ def _run_libcosim(h, t_end, pp, cp) -> Result:
 SSP_STEP = 1e-3  # s: the SSD's FixedStepAlgorithm baseStepSize
 
 
-def run_ssp(
-    h=SSP_STEP,
-    t_end=10.0,
-    fmax=None,
-    phi_max=None,
-    ssp_file=None,
-    set_theta=True,
-    pendulum_params=None,
-    controller_params=None,
-) -> Result:
+def run_ssp(exp: Experiment, ssp_file=None, set_theta=True) -> Result:
     """libcosim on the SSP: components, connections, parameter sets and the algorithm
     (FixedStepAlgorithm, baseStepSize 1 ms) from the .ssd.  h must equal the SSD's step.
     As run_libcosim: check the values first; the known noise is hidden."""
     from libcosimpy.CosimExecution import CosimExecution
 
-    if abs(h - SSP_STEP) > 1e-15:
+    if abs(exp.h - SSP_STEP) > 1e-15:
         raise ValueError("the SSD's FixedStepAlgorithm has baseStepSize 1 ms")
-    pp, cp = parameters(fmax, phi_max, pendulum_params, controller_params)
+    pp, cp = exp.parameters()
     info = {}
     with known_noise_hidden(info):
         _quiet()
         ex = CosimExecution.from_ssp_file(ssp_path=str(ssp_file or paths.ssp_file()))
         pend = ex.slave_index_from_instance_name("pendulum")
         ctrl = ex.slave_index_from_instance_name("controller")
-        res = _libcosim(ex, pend, ctrl, h, t_end, pp, cp, set_theta=set_theta)
+        res = _libcosim(ex, pend, ctrl, exp.h, exp.t_end, pp, cp, set_theta=set_theta)
     res.info.update(info)
     return res
 
@@ -237,13 +241,11 @@ def run_ssp(
 # ---- fmpy container FMU ---------------------------------------------------------------------
 
 
-def build_container(
-    out: Path, h=1e-3, fmax=None, phi_max=None, pendulum_params=None, controller_params=None
-) -> Path:
+def build_container(out: Path, exp: Experiment) -> Path:
     """ClosedLoopContainer.fmu from the two FMUs with fmpy.container_fmu (fmpy 0.3.32).
 
     Outer interface: input r, parameter theta0 (-> pendulum.theta), outputs x, phi, F;
-    the fixed internal step is h.  fmax/phi_max and the (Real) parameters given become
+    the fixed internal step is exp.h.  fmax/phi_max and the (Real) parameters given become
     outer parameters of the same names, mapped to the inner FMUs'.  Two workarounds for
     fmpy 0.3.32: the connections' variables are typed "Float64" (fmpy copies "Real" into
     container.json, which the container binary refuses at instantiation), and the outer
@@ -283,7 +285,8 @@ def build_container(
     time = outer("time", "independent")
     r = outer("r", "input", 0.0)
     params = {"theta0": (outer("theta0", "parameter", THETA0, "fixed", "exact"), pend, P["theta"])}
-    pp, cp = parameters(fmax, phi_max, pendulum_params, controller_params)
+    h = exp.h
+    pp, cp = exp.parameters()
     for comp, inner, values in ((pend, P, pp), (ctrl, C, cp)):
         for name, value in values.items():
             if inner[name].type != "Real":
@@ -339,15 +342,7 @@ def build_container(
     return out
 
 
-def run_container(
-    h=1e-3,
-    t_end=10.0,
-    fmax=None,
-    phi_max=None,
-    fmu=None,
-    pendulum_params=None,
-    controller_params=None,
-) -> Result:
+def run_container(exp: Experiment, fmu=None) -> Result:
     """Simulate the container FMU with fmpy.simulate_fmu (output interval h).  A failing
     inner step makes fmpy raise (FMICallException); it is returned as status "error" or
     "discard" with fmpy's message."""
@@ -357,9 +352,7 @@ def run_container(
     own = fmu is None
     if own:
         tmp = Path(tempfile.mkdtemp(prefix="closed_loop_container_"))
-        fmu = build_container(
-            tmp / "ClosedLoopContainer.fmu", h, fmax, phi_max, pendulum_params, controller_params
-        )
+        fmu = build_container(tmp / "ClosedLoopContainer.fmu", exp)
     reached = [0.0]
 
     def step_finished(time, recorder):
@@ -369,10 +362,10 @@ def run_container(
     try:
         res = fmpy.simulate_fmu(
             str(fmu),
-            stop_time=t_end,
-            step_size=h,
-            output_interval=h,
-            input=step_input("r", R_STEP_TIME, R_STEP, t_end),
+            stop_time=exp.t_end,
+            step_size=exp.h,
+            output_interval=exp.h,
+            input=step_input("r", R_STEP_TIME, R_STEP, exp.t_end),
             output=["x", "phi", "F"],
             step_finished=step_finished,
         )
