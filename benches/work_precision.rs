@@ -19,16 +19,19 @@
 #[allow(dead_code)]
 #[path = "communication/builds.rs"]
 mod builds;
+#[path = "communication/coupling.rs"]
+mod coupling;
 
 use std::f64::consts::{PI, TAU};
 
 use fmu_runtime::solver::{Dop853, Ode, Solver};
-use fmu_test_support::bench::{best_of_interleaved, pin_to_one_cpu};
+use fmu_test_support::bench::{best_ns_per_item, pin_to_one_cpu};
 use fmu_test_support::harness::{Fmu, LoadedFmu, fmi2Status};
 use fmu_test_support::reference;
 use nalgebra::Vector4;
 
 use builds::Build;
+use coupling::step_closed_loop;
 
 const ROUNDS: usize = 9;
 /// s: the tutorial's communication step and stop time.
@@ -101,33 +104,7 @@ fn closed_loop(v: Variant) {
     p.set(&["theta"], &[PI + 0.1]);
     p.init_with(v.tolerance, 0.0, Some(STOP));
     let c = started(v.build.controller, None, None);
-    let measured = ["x", "v", "phi", "omega"];
-    let (from, to) = (measured.map(|n| p.vr(n)), measured.map(|n| c.vr(n)));
-    let (f_out, f_in) = ([c.vr("F")], [p.vr("F")]);
-    let (mut y, mut force) = ([0.0; 4], [0.0]);
-    for k in 0..STEPS {
-        let t = k as f64 * H;
-        p.get_real_into(&from, &mut y);
-        c.set_real(&to, &y);
-        assert_eq!(c.do_step(t, H), fmi2Status::fmi2OK);
-        c.get_real_into(&f_out, &mut force);
-        p.set_real(&f_in, &force);
-        assert_eq!(p.do_step(t, H), fmi2Status::fmi2OK, "{:?}", p.records());
-    }
-}
-
-/// Best CPU time per 1 ms step (ns) of each variant's `run`, interleaved.
-fn side_by_side(variants: &[Variant], run: impl Fn(Variant)) -> Vec<f64> {
-    let run = &run;
-    let mut boxed: Vec<Box<dyn FnMut() + '_>> = variants
-        .iter()
-        .map(|&v| Box::new(move || run(v)) as Box<dyn FnMut()>)
-        .collect();
-    let mut refs: Vec<&mut dyn FnMut()> = boxed.iter_mut().map(|v| &mut **v as _).collect();
-    best_of_interleaved(ROUNDS, &mut refs)
-        .into_iter()
-        .map(|s| s * 1e9 / STEPS as f64)
-        .collect()
+    step_closed_loop(&p, &c, STEPS, H);
 }
 
 /// The tutorial's max error in x and theta over every communication point,
@@ -254,14 +231,14 @@ fn main() {
         pinned.map_or("not pinned".into(), |c| format!("pinned to CPU {c}")),
         load()
     );
-    let tutorial = side_by_side(&variants, |v| {
+    let tutorial = best_ns_per_item(ROUNDS, &variants, STEPS, |v| {
         let f = started(v.build.pendulum, v.tolerance, v.solver);
         open_loop(&f, pulse, |_, _| {}).expect("as before");
     });
     let load_tutorial = load();
-    let closed = side_by_side(&variants, closed_loop);
+    let closed = best_ns_per_item(ROUNDS, &variants, STEPS, closed_loop);
     let load_closed = load();
-    let sine = side_by_side(&variants[..fixed], |v| {
+    let sine = best_ns_per_item(ROUNDS, &variants[..fixed], STEPS, |v| {
         let f = started(v.build.pendulum, v.tolerance, v.solver);
         open_loop(&f, |t| (TAU * t).sin(), |_, _| {}).expect("the sine input");
     });

@@ -213,17 +213,13 @@ impl<S: StateVector> Embedded<S> for Dop853Method {
         beta: 0.0,
         reject_max: 1.0,
     };
-    type Prepared = ();
+    const ORDER: f64 = 8.0;
+    explicit_pair!();
     /// k1, k6 .. k13 (k2 .. k5 have no weight in the extension; k13 is the
     /// derivative at the end).
     type Stages = [S; 9];
     /// Hairer's rcont1 .. rcont8.
     type Dense = [S; 8];
-
-    #[inline]
-    fn prepare<O: OdeSystem<S>>(_: &mut O, _: f64, _: &S, _: f64) -> Result<(), Unprepared> {
-        Ok(())
-    }
 
     #[inline]
     fn trial<O: OdeSystem<S>>(
@@ -404,18 +400,6 @@ impl<S: StateVector> Embedded<S> for Dop853Method {
         let inner = r[4] + (r[5] + (r[6] + r[7] * theta) * s1) * theta;
         r[0] + (r[1] + (r[2] + (r[3] + inner * s1) * theta) * s1) * theta
     }
-
-    /// Hairer's HINIT for order 8.
-    fn initial_step<O: OdeSystem<S>>(
-        sys: &mut O,
-        tol: &Tolerance,
-        t: f64,
-        y: &S,
-        k1: &S,
-        t_end: f64,
-    ) -> f64 {
-        super::driver::hairer_initial_step(sys, tol, t, y, k1, t_end, 8.0)
-    }
 }
 
 /// One step of DOP853 of size `h` from `(t, y)`, without error control, and
@@ -503,15 +487,7 @@ mod tests {
     fn tolerance_is_honoured_and_steps_land_exactly() {
         let mut errors = vec![];
         for tol in [1e-4, 1e-8, 1e-12] {
-            let mut dp = Solver::Dop853(Dop853::new(tol, tol));
-            let (mut t, mut y) = (0.0, Vector2::new(1.0, 0.0));
-            for i in 1..=10 {
-                let t_end = i as f64;
-                dp.advance(&mut Ode(oscillator), &mut t, &mut y, t_end)
-                    .unwrap();
-                assert_eq!(t, t_end);
-            }
-            let e = (y - oscillator_exact(t)).amax();
+            let e = oscillator_error_landing_each_second(Solver::Dop853(Dop853::new(tol, tol)));
             errors.push(e);
             assert!(e < 1e3 * tol, "tol {tol}: error {e}");
         }

@@ -69,16 +69,12 @@ impl<S: StateVector> Embedded<S> for Dopri5 {
         beta: 0.04,
         reject_max: 1.0,
     };
-    type Prepared = ();
+    const ORDER: f64 = 5.0;
+    explicit_pair!();
     /// k1, k3, k4, k5, k6, k7 (k2 has no weight in the extension).
     type Stages = [S; 6];
     /// Hairer's rcont1 .. rcont5.
     type Dense = [S; 5];
-    #[inline]
-    fn prepare<O: OdeSystem<S>>(_: &mut O, _: f64, _: &S, _: f64) -> Result<(), Unprepared> {
-        Ok(())
-    }
-
     #[inline]
     fn trial<O: OdeSystem<S>>(
         sys: &mut O,
@@ -136,18 +132,6 @@ impl<S: StateVector> Embedded<S> for Dopri5 {
         let s1 = 1.0 - theta;
         r[0] + (r[1] + (r[2] + (r[3] + r[4] * s1) * theta) * s1) * theta
     }
-
-    /// Hairer's HINIT.
-    fn initial_step<O: OdeSystem<S>>(
-        sys: &mut O,
-        tol: &Tolerance,
-        t: f64,
-        y: &S,
-        k1: &S,
-        t_end: f64,
-    ) -> f64 {
-        super::driver::hairer_initial_step(sys, tol, t, y, k1, t_end, 5.0)
-    }
 }
 
 #[cfg(test)]
@@ -196,15 +180,9 @@ mod tests {
     fn tolerance_is_honoured_and_steps_land_exactly() {
         let mut errors = vec![];
         for tol in [1e-4, 1e-7, 1e-10] {
-            let mut dp = Solver::DormandPrince45(DormandPrince45::new(tol, tol));
-            let (mut t, mut y) = (0.0, Vector2::new(1.0, 0.0));
-            for i in 1..=10 {
-                let t_end = i as f64;
-                dp.advance(&mut Ode(oscillator), &mut t, &mut y, t_end)
-                    .unwrap();
-                assert_eq!(t, t_end);
-            }
-            let e = (y - oscillator_exact(t)).amax();
+            let e = oscillator_error_landing_each_second(Solver::DormandPrince45(
+                DormandPrince45::new(tol, tol),
+            ));
             errors.push(e);
             assert!(e < 1e3 * tol, "tol {tol}: error {e}");
         }
