@@ -300,7 +300,7 @@ def parse_params(
             raise UsageError(
                 argument,
                 f"{name}={text}",
-                f"a parameter of the FMU ({', '.join(variables)}); {name} is not a parameter",
+                f"a parameter ({', '.join(variables)}); {name} is not one",
             )
         try:
             out[name] = variables[name].parse(text, argument)

@@ -60,6 +60,9 @@ def _parameters(a, pendulum, controller):
 
     dp = argtypes.declared(Model(pendulum, extract_archive=False))
     dc = argtypes.declared(Model(controller, extract_archive=False))
+    # each name is looked up in both FMUs (their parameter names do not overlap), so that an
+    # unknown one is refused with the parameters of both
+    argtypes.parse_params(a.param, {**dp, **dc})
     pp = argtypes.parse_params([it for it in a.param if it[0] in dp], dp)
     cp = argtypes.parse_params([it for it in a.param if it[0] not in dp], dc)
     for flag, text, decl, into in (
