@@ -116,10 +116,10 @@ pub fn fields(blob: &[u8]) -> Option<Vec<Field>> {
     w.flag()?; // inputs changed
     w.f64s(5)?; // time, start, stop, tolerance, last successful time
     match w.take(Kind::Byte)? {
-        // Dormand-Prince, Rosenbrock: rtol, atol, step, error, rejected,
-        // the position (time, state, the derivative there), the last step
-        // (start, size, its continuous extension).
-        1 | 3 => {
+        // Dormand-Prince, Rosenbrock, DOP853: rtol, atol, step, error,
+        // rejected, the position (time, state, the derivative there), the
+        // last step (start, size, its continuous extension).
+        1 | 3 | 4 => {
             w.f64s(4)?;
             w.flag()?;
             if w.flag()? {
