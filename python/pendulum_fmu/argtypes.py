@@ -300,7 +300,7 @@ def parse_params(
             raise UsageError(
                 argument,
                 f"{name}={text}",
-                f"a parameter ({', '.join(variables)}); {name} is not one",
+                f"a parameter ({', '.join(variables)}); {name} is not a parameter",
             )
         try:
             out[name] = variables[name].parse(text, argument)
