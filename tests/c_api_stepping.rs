@@ -11,8 +11,8 @@ use std::f64::consts::PI;
 use std::ptr;
 
 use common::*;
-use fmu_runtime::c_types::fmi2FMUstate;
-use fmu_runtime::c_types::fmi2Status::*;
+use fmu_runtime::c_types::fmi2::fmi2FMUstate;
+use fmu_runtime::c_types::fmi2::fmi2Status::*;
 
 /// The published state just after the tutorial's pulse (model.md): the
 /// free motion starts from here.

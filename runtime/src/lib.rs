@@ -82,17 +82,23 @@
 //! `[package.metadata.fmu]` table, a `cdylib` and a `describe-<package>`
 //! binary (`fmu_describe::run`, with the feature `describe`).
 //!
-//! [`c_types`] are the C types of the FMI 2.0 headers, for importers
-//! written in Rust (this workspace's tests).
+//! [`c_types`] are the C types of the FMI headers, each version's under its
+//! name ([`c_types::fmi2`], [`c_types::fmi3`]), for importers written in
+//! Rust (this workspace's tests).
 //!
 //! Inside, from the inside out: the integrators ([`solver`]), the
 //! simulation both FMI versions share (the model, time, inputs that move
-//! over a step, the Co-Simulation step), the FMU-state format, and the FMI
-//! 2.0 layer: its state machine with the one table of allowed calls, the
-//! instance, the logger, the C boundary (panic barrier, pointer checks) and
-//! the `extern "C"` functions.
+//! over a step, the Co-Simulation step), the FMU-state format, then what
+//! the two versions' layers share (the instance, the logger, the C boundary
+//! with its panic barrier and pointer checks, the re-entrancy guard, the
+//! entry-point macros), and beside it one layer per version, FMI 2.0 and
+//! FMI 3.0 alike: its state machine with the one table of allowed calls,
+//! what its calls do to an instance, its log sink, its C types and its
+//! `extern "C"` functions.
 //!
-//! Choices where the standard leaves room, and what importers expect:
+//! Choices where the standard leaves room, and what importers expect (said
+//! here for FMI 2.0; where FMI 3.0 differs, its layer says so, and
+//! docs/fmi-behaviour.md has both):
 //!
 //! - A refused call (misuse, bad argument) returns `fmi2Error` with a log
 //!   message and leaves the instance as it was, so it stays usable; only an
@@ -108,9 +114,10 @@
 #![warn(missing_docs)]
 
 mod boundary;
-mod c_common;
+pub mod c_types;
 mod declarations;
 mod defaults;
+mod export;
 mod fmi2;
 mod fmi3;
 mod fmu_state;
@@ -131,9 +138,6 @@ pub use declarations::{
     check_declarations, scalar_variables, with_fmi3_model_description, with_model_description,
 };
 pub use defaults::{NoStates, model_info};
-pub use fmi2::c_types;
-/// The C types of the FMI 3.0 headers, for importers written in Rust.
-pub use fmi3::c_types as fmi3_c_types;
 pub use fmu_model_description::ModelInfo;
 pub use logging::LOG_CATEGORIES;
 pub use model::{Access, FmuModel, Variable};
@@ -220,7 +224,7 @@ pub mod capabilities {
     };
 }
 
-/// What [`export_fmi2!`] expands to calls of; not an API.
+/// What [`export_fmi2!`] and [`export_fmi3!`] expand to calls of; not an API.
 #[doc(hidden)]
 pub mod __private {
     pub use crate::logging::Sink;
@@ -242,7 +246,6 @@ pub mod __private {
 
     pub mod fmi3 {
         pub use crate::boundary::*;
-        pub use crate::fmi3::c_types;
         pub use crate::fmi3::instance::co_simulation::{StepReport, do_step};
         pub use crate::fmi3::instance::{
             Common, Kind, Product, co_simulation_options, instantiate, refuse_scheduled_execution,

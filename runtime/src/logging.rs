@@ -3,7 +3,7 @@
 //! [`Sink`] per version that hands a finished message to the importer's
 //! callback (FMI 2.0: a printf format; FMI 3.0: a plain string).
 
-use std::ffi::CStr;
+use std::ffi::{CStr, CString};
 
 use fmu_model_description::LogCategory;
 
@@ -217,6 +217,21 @@ pub(crate) fn escaped(message: &str, escape: impl Fn(char, &mut Vec<u8>)) -> Vec
 pub(crate) fn push_char(ch: char, out: &mut Vec<u8>) {
     let mut buf = [0; 4];
     out.extend_from_slice(ch.encode_utf8(&mut buf).as_bytes());
+}
+
+/// `message` as a C string for an importer's logger with `special` doubled
+/// (`%` for FMI 2.0's printf format, `#` for FMI 3.0's value-reference
+/// escape), NUL bytes dropped, cut to [`MAX_MESSAGE`] bytes on a
+/// character boundary.
+pub(crate) fn doubling(message: &str, special: char) -> CString {
+    let bytes = escaped(message, |ch, out| {
+        if ch == special {
+            push_char(ch, out);
+        }
+        push_char(ch, out);
+    });
+    // `escaped` leaves no NUL.
+    CString::new(bytes).unwrap_or_default()
 }
 
 #[cfg(test)]

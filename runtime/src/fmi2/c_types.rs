@@ -1,12 +1,12 @@
 //! The C types of the FMI 2.0 API (`fmi2TypesPlatform.h`, `fmi2FunctionTypes.h`).
 #![allow(non_camel_case_types, non_upper_case_globals)]
 
-// The C types spelled as the FMI headers do (libc's size_t for the array
-// lengths, which the headers declare as size_t).
-pub use libc::size_t;
+// The C types spelled as the FMI headers do; the array lengths' size_t is
+// the one both versions share.
+pub use crate::c_types::size_t;
 use libc::{c_char, c_double, c_int, c_uint, c_void};
 
-crate::c_common::c_typedefs! {
+crate::c_types::c_typedefs! {
     fmi2Component = *mut c_void, fmi2ComponentEnvironment = *mut c_void,
     fmi2FMUstate = *mut c_void, fmi2ValueReference = c_uint,
     fmi2Real = c_double, fmi2Integer = c_int, fmi2Boolean = c_int,
@@ -18,7 +18,7 @@ pub const fmi2True: fmi2Boolean = 1;
 /// `fmi2False`.
 pub const fmi2False: fmi2Boolean = 0;
 
-crate::c_common::c_status! {
+crate::c_types::c_status! {
     /// `fmi2Status`.
     fmi2Status { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending }
 }

@@ -4,15 +4,16 @@
 //!
 //! Every function that takes an instance is written with one macro,
 //! [`fmi2_entry!`](crate::fmi2_entry), so that each reads the same and gets
-//! the same barrier: one [`call`](super::boundary::call) with the function's
+//! the same barrier: one [`call`](crate::boundary::call) with the function's
 //! [`Call`](super::states::Call), a call-log line formatted only when that
 //! category is on, and a body that checks its pointer arguments with the
-//! helpers of [`boundary`](super::boundary) and hands safe values to the
-//! [`Instance`](super::instance::Instance).
+//! helpers of [`boundary`](crate::boundary) and hands safe values to the
+//! [`Instance`](super::Instance).
 
 /// One `extern "C"` entry point that takes an instance: the panic barrier,
 /// the state table, the call log and the pointer checks of
-/// [`boundary::call`](crate::fmi2::boundary::call) around `body`.
+/// [`boundary::call`](crate::boundary::call) around `body` (see
+/// [`fmi_entry!`](crate::fmi_entry)).
 #[doc(hidden)]
 #[macro_export]
 macro_rules! fmi2_entry {
@@ -35,7 +36,7 @@ macro_rules! export_fmi2 {
             use $crate::__private::fmi2::{
                 self as boundary, Call, Fmi2, call, out, show, slice, slice_mut, unsupported,
             };
-            use $crate::c_types::*;
+            use $crate::c_types::fmi2::*;
             use $crate::fmi2_entry as entry;
 
             #[unsafe(no_mangle)]

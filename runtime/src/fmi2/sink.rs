@@ -38,7 +38,7 @@ impl Sink for Fmi2Sink {
 /// The message as a printf format that prints it verbatim: `%` doubled,
 /// NUL bytes dropped, cut to `MAX_MESSAGE` bytes on a character boundary.
 pub(crate) fn printf_safe(message: &str) -> CString {
-    crate::c_common::doubling(message, '%')
+    crate::logging::doubling(message, '%')
 }
 
 #[cfg(test)]

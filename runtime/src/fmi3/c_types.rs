@@ -6,10 +6,10 @@
 //! undefined behaviour; it is written as 0 or 1.
 #![allow(non_camel_case_types, non_upper_case_globals)]
 
-pub use libc::size_t;
+pub use crate::c_types::size_t;
 use libc::{c_char, c_void};
 
-crate::c_common::c_typedefs! {
+crate::c_types::c_typedefs! {
     fmi3Instance = *mut c_void, fmi3InstanceEnvironment = *mut c_void,
     fmi3FMUState = *mut c_void, fmi3ValueReference = u32,
     fmi3Float32 = f32, fmi3Float64 = f64,
@@ -24,7 +24,7 @@ pub const fmi3True: fmi3Boolean = 1;
 /// `fmi3False`.
 pub const fmi3False: fmi3Boolean = 0;
 
-crate::c_common::c_status! {
+crate::c_types::c_status! {
     /// `fmi3Status`.
     fmi3Status { fmi3OK, fmi3Warning, fmi3Discard, fmi3Error, fmi3Fatal }
 }

@@ -61,7 +61,7 @@ macro_rules! export_fmi3 {
             use $crate::__private::fmi3::{
                 self as boundary, Call, Fmi3, call, call_reentrant, out, show, slice, slice_mut,
             };
-            use $crate::__private::fmi3::c_types::*;
+            use $crate::c_types::fmi3::*;
             use $crate::fmi3_entry as entry;
 
             #[unsafe(no_mangle)]

@@ -41,7 +41,7 @@ impl Sink for Fmi3Sink {
 /// The message with `#` doubled, NUL bytes dropped, cut to `MAX_MESSAGE`
 /// bytes on a character boundary.
 pub(crate) fn hash_escaped(message: &str) -> CString {
-    crate::c_common::doubling(message, '#')
+    crate::logging::doubling(message, '#')
 }
 
 #[cfg(test)]

@@ -4,7 +4,7 @@
 
 use std::ffi::c_int;
 
-use fmu_runtime::c_types::*;
+use fmu_runtime::c_types::fmi2::*;
 
 use super::function_table::function_table;
 

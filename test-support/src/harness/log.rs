@@ -7,7 +7,7 @@
 use std::ffi::{CStr, c_char, c_int, c_void};
 use std::sync::{Mutex, PoisonError};
 
-use fmu_runtime::c_types::{fmi2CallbackFunctions, fmi2CallbackLogger, fmi2Status};
+use fmu_runtime::c_types::fmi2::{fmi2CallbackFunctions, fmi2CallbackLogger, fmi2Status};
 
 /// One logger call.
 #[derive(Debug, Clone, PartialEq)]

@@ -22,7 +22,7 @@ use std::ffi::{CStr, CString, c_int};
 use std::ptr;
 
 use fmu_runtime::FmuModel;
-pub use fmu_runtime::c_types::*;
+pub use fmu_runtime::c_types::fmi2::*;
 
 pub use functions::Fmi2Functions;
 pub use library::SharedLibrary;

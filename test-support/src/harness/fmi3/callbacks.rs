@@ -10,7 +10,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Mutex, MutexGuard, PoisonError};
 
-use fmu_runtime::fmi3_c_types::*;
+use fmu_runtime::c_types::fmi3::*;
 
 /// One `logMessage` call.
 #[derive(Debug, Clone, PartialEq)]

@@ -4,7 +4,7 @@
 
 use std::ffi::c_char;
 
-use fmu_runtime::fmi3_c_types::*;
+use fmu_runtime::c_types::fmi3::*;
 
 use crate::harness::function_table::function_table;
 

@@ -13,7 +13,7 @@ use std::ffi::{CStr, CString};
 use std::ptr;
 
 use fmu_runtime::FmuModel;
-pub use fmu_runtime::fmi3_c_types::*;
+pub use fmu_runtime::c_types::fmi3::*;
 
 pub use callbacks::{Env3, OnUpdate, Record3, Reply, Update, UpdateArgs};
 pub use functions::Fmi3Functions;

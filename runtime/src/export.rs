@@ -1,81 +1,8 @@
-//! What the C types of both FMI versions declare alike: the status enum,
-//! whose first five values and their meaning the two standards share
-//! (`fmi2Status`, `fmi3Status`), and the typedef lists of the platform
-//! headers. Each version's `c_types` names its own types.
-
-use std::ffi::CString;
-
-use crate::logging::{escaped, push_char};
-
-/// `message` as a C string for an importer's logger with `special` doubled
-/// (`%` for FMI 2.0's printf format, `#` for FMI 3.0's value-reference
-/// escape), NUL bytes dropped, cut to [`MAX_MESSAGE`](crate::logging::MAX_MESSAGE) bytes on a character
-/// boundary.
-pub(crate) fn doubling(message: &str, special: char) -> CString {
-    let bytes = escaped(message, |ch, out| {
-        if ch == special {
-            push_char(ch, out);
-        }
-        push_char(ch, out);
-    });
-    // `escaped` leaves no NUL.
-    CString::new(bytes).unwrap_or_default()
-}
-
-/// A C typedef list, written as the header's table: `name = type`.
-macro_rules! c_typedefs {
-    ($($name:ident = $ty:ty),* $(,)?) => {
-        $(
-            #[doc = concat!("`", stringify!($name), "` of the standard's headers.")]
-            pub type $name = $ty;
-        )*
-    };
-}
-pub(crate) use c_typedefs;
-
-/// A version's status enum, returned to C as an `int`-sized enum: OK,
-/// Warning, Discard, Error and Fatal are 0 to 4 in both standards (FMI 2.0
-/// adds Pending), and [`Status`](crate::status::Status) maps onto them.
-macro_rules! c_status {
-    (
-        $(#[$doc:meta])*
-        $name:ident { $ok:ident, $warning:ident, $discard:ident, $error:ident, $fatal:ident $(, $extra:ident)* $(,)? }
-    ) => {
-        $(#[$doc])*
-        #[repr(C)]
-        #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-        pub enum $name {
-            #[doc = concat!("`", stringify!($ok), "`.")]
-            $ok = 0,
-            #[doc = concat!("`", stringify!($warning), "`.")]
-            $warning = 1,
-            #[doc = concat!("`", stringify!($discard), "`.")]
-            $discard = 2,
-            #[doc = concat!("`", stringify!($error), "`.")]
-            $error = 3,
-            #[doc = concat!("`", stringify!($fatal), "`.")]
-            $fatal = 4,
-            $(
-                #[doc = concat!("`", stringify!($extra), "`.")]
-                $extra,
-            )*
-        }
-
-        impl From<$crate::status::Status> for $name {
-            fn from(status: $crate::status::Status) -> Self {
-                use $crate::status::Status;
-                match status {
-                    Status::Ok => $name::$ok,
-                    Status::Warning => $name::$warning,
-                    Status::Discard => $name::$discard,
-                    Status::Error => $name::$error,
-                    Status::Fatal => $name::$fatal,
-                }
-            }
-        }
-    };
-}
-pub(crate) use c_status;
+//! What the `extern "C"` layers of both versions expand alike: the
+//! entry-point macro behind `fmi2_entry!` and `fmi3_entry!`, and the
+//! lifecycle entries whose C signatures the two versions spell alike. Each
+//! version's own functions are in its `export.rs` (`export_fmi2!`,
+//! `export_fmi3!`).
 
 /// The entry points both versions' lifecycles spell alike, for
 /// `export_fmi2!` and `export_fmi3!` (each passes its own C names and
