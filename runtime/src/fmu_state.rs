@@ -25,7 +25,7 @@ type FmuState<M, V> = Snapshot<M, <V as Version>::State>;
 /// `DeSerializeFMUstate` returned and `FreeFMUstate` has not freed.
 unsafe fn snapshot<'a, M: FmuModel, V: Version>(
     state: *mut c_void,
-    guid: &[u8; 16],
+    id: &[u8; 16],
 ) -> Result<&'a mut FmuState<M, V>, Refusal> {
     let snap = state.cast::<FmuState<M, V>>();
     if snap.is_null() {
@@ -34,10 +34,10 @@ unsafe fn snapshot<'a, M: FmuModel, V: Version>(
     if !snap.is_aligned() {
         return Err(Refusal::error("FMUstate is not an FMU state of this FMU"));
     }
-    // SAFETY: the caller's contract; the tag and GUID check below catches
+    // SAFETY: the caller's contract; the tag and identity check below catches
     // states of other FMUs built on this runtime.
     let snap = unsafe { &mut *snap };
-    if !snap.belongs_to(guid) {
+    if !snap.belongs_to(id) {
         return Err(Refusal::error("FMUstate is not an FMU state of this FMU"));
     }
     Ok(snap)

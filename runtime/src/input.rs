@@ -1,6 +1,7 @@
 //! An input that moves over a step: the one model of
-//! `fmi2SetRealInputDerivatives` for the step, its epilogue and
-//! `fmi2GetRealOutputDerivatives`.
+//! `fmi2SetRealInputDerivatives` (FMI 3.0 has no input derivatives) for the
+//! step, its epilogue and the output derivatives of both versions
+//! (`fmi2GetRealOutputDerivatives`, `fmi3GetOutputDerivatives`).
 
 /// The highest input derivative order `fmi2SetRealInputDerivatives` takes.
 pub const MAX_INPUT_ORDER: usize = 2;

@@ -151,8 +151,8 @@ impl<M: FmuModel, V: Version> Instance<M, V> {
         Ok(Status::Ok)
     }
 
-    /// `fmi2GetRealOutputDerivatives`: the time derivative of order
-    /// `orders[i]` of output `vrs[i]`.
+    /// `fmi2GetRealOutputDerivatives`, `fmi3GetOutputDerivatives`: the time
+    /// derivative of order `orders[i]` of output `vrs[i]`.
     pub fn get_output_derivatives(
         &self,
         vrs: &[u32],

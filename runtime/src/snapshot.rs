@@ -1,11 +1,14 @@
-//! FMU states: the in-memory copy behind `fmi2FMUstate`, and its serialized
-//! form, a versioned, position-independent byte format.
+//! FMU states of both versions: the in-memory copy behind `fmi2FMUstate` and
+//! `fmi3FMUState`, and its serialized form, a versioned, position-independent
+//! byte format (the same for both versions).
 //!
 //! ```text
 //! offset  size  field
-//! 0       8     magic "RSFMI2ST"
+//! 0       8     magic "RSFMI2ST" (both versions; named when there was one)
 //! 8       2     format version (little endian), currently 3
-//! 10      16    the FMU's GUID (its bytes): a state of another FMU is refused
+//! 10      16    the FMU's identity: the bytes of its GUID (FMI 2.0) or
+//!               instantiation token (FMI 3.0); a state of another FMU (or of
+//!               the other version) is refused
 //! 26      4     payload length n (little endian)
 //! 30      n     payload (below)
 //! 30+n    8     FNV-1a 64 checksum of bytes 0 .. 30+n
@@ -30,7 +33,7 @@
 //!
 //! All numbers are little endian. Nothing in it is a pointer, so a state
 //! written by one process restores in another. Decoding checks every field
-//! (magic, version, GUID, length, checksum, the variable list, finite values,
+//! (magic, version, identity, length, checksum, the variable list, finite values,
 //! the model's own parameter check) and builds a new simulation, so a bad
 //! blob is refused without touching the instance.
 
@@ -58,11 +61,13 @@ const OLDEST: u16 = 2;
 const HEADER: usize = 8 + 2 + 16 + 4;
 const CHECKSUM: usize = 8;
 
-/// What an `fmi2FMUstate` points to: the machine state and the simulation.
+/// What an FMU-state pointer (`fmi2FMUstate`, `fmi3FMUState`) points to: the
+/// machine state and the simulation.
 pub(crate) struct Snapshot<M: FmuModel, St> {
     /// [`SNAPSHOT_TAG`]: a cheap check that a pointer handed back is ours.
     tag: u64,
-    guid: [u8; 16],
+    /// The GUID's (FMI 2.0) or instantiation token's (FMI 3.0) bytes.
+    id: [u8; 16],
     pub state: St,
     pub sim: Simulation<M>,
 }
@@ -70,18 +75,19 @@ pub(crate) struct Snapshot<M: FmuModel, St> {
 const SNAPSHOT_TAG: u64 = u64::from_le_bytes(*b"FMUSTATE");
 
 impl<M: FmuModel, St> Snapshot<M, St> {
-    pub fn new(guid: [u8; 16], state: St, sim: Simulation<M>) -> Self {
+    pub fn new(id: [u8; 16], state: St, sim: Simulation<M>) -> Self {
         Self {
             tag: SNAPSHOT_TAG,
-            guid,
+            id,
             state,
             sim,
         }
     }
 
-    /// Whether this is a state of the FMU with this GUID.
-    pub fn belongs_to(&self, guid: &[u8; 16]) -> bool {
-        self.tag == SNAPSHOT_TAG && &self.guid == guid
+    /// Whether this is a state of the FMU with this identity (the bytes of
+    /// its GUID or instantiation token).
+    pub fn belongs_to(&self, id: &[u8; 16]) -> bool {
+        self.tag == SNAPSHOT_TAG && &self.id == id
     }
 }
 
@@ -115,11 +121,12 @@ impl Sink for Writer {
     }
 }
 
-/// Serializes a simulation in machine state `state`.
+/// Serializes a simulation in machine state `state`, for the FMU with the
+/// identity `id` (the bytes of its GUID or instantiation token).
 pub(crate) fn encode<M: FmuModel, St: MachineCode>(
     state: St,
     sim: &Simulation<M>,
-    guid: &[u8; 16],
+    id: &[u8; 16],
 ) -> Vec<u8> {
     let mut p = Writer(Vec::with_capacity(128));
     p.u8(state.code());
@@ -149,7 +156,7 @@ pub(crate) fn encode<M: FmuModel, St: MachineCode>(
     let mut out = Vec::with_capacity(HEADER + p.len() + CHECKSUM);
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&VERSION.to_le_bytes());
-    out.extend_from_slice(guid);
+    out.extend_from_slice(id);
     out.extend_from_slice(&(p.len() as u32).to_le_bytes());
     out.extend_from_slice(&p);
     let sum = fnv1a(&out);
@@ -236,9 +243,9 @@ impl Source for Reader<'_> {
     }
 }
 
-/// The payload of a serialized state of the FMU with this GUID, once the
-/// magic, version, GUID, length and checksum are right.
-fn payload<'a>(bytes: &'a [u8], guid: &[u8; 16]) -> Result<&'a [u8], String> {
+/// The payload of a serialized state of the FMU with the identity `id`,
+/// once the magic, version, identity, length and checksum are right.
+fn payload<'a>(bytes: &'a [u8], id: &[u8; 16]) -> Result<&'a [u8], String> {
     if bytes.len() < HEADER + CHECKSUM {
         return Err(format!(
             "{} bytes are too few for a serialized FMU state",
@@ -262,8 +269,11 @@ fn payload<'a>(bytes: &'a [u8], guid: &[u8; 16]) -> Result<&'a [u8], String> {
             "serialized FMU state format version {version} is not supported (this FMU reads {OLDEST} to {VERSION})"
         ));
     }
-    if &bytes[10..26] != guid {
-        return Err("the serialized FMU state belongs to another FMU (GUID differs)".into());
+    if &bytes[10..26] != id {
+        return Err(
+            "the serialized FMU state belongs to another FMU (GUID or instantiation token differs)"
+                .into(),
+        );
     }
     let n = u32::from_le_bytes([bytes[26], bytes[27], bytes[28], bytes[29]]) as usize;
     if bytes.len() != HEADER + n + CHECKSUM {
@@ -282,13 +292,13 @@ fn payload<'a>(bytes: &'a [u8], guid: &[u8; 16]) -> Result<&'a [u8], String> {
     Ok(&body[HEADER..])
 }
 
-/// Deserializes and checks a state of the FMU with this GUID.
+/// Deserializes and checks a state of the FMU with the identity `id`.
 pub(crate) fn decode<M: FmuModel, St: MachineCode>(
     bytes: &[u8],
-    guid: &[u8; 16],
+    id: &[u8; 16],
 ) -> Result<(St, Simulation<M>), String> {
     let mut r = Reader {
-        bytes: payload(bytes, guid)?,
+        bytes: payload(bytes, id)?,
     };
     let code = r.u8()?;
     let state = St::from_code(code)
@@ -436,7 +446,7 @@ mod tests {
     use crate::solver::Rk4;
     use crate::test_model::Oscillator;
 
-    const GUID: [u8; 16] = [7; 16];
+    const ID: [u8; 16] = [7; 16];
 
     fn stepping() -> Simulation<Oscillator> {
         let mut sim = Simulation::<Oscillator>::new();
@@ -451,8 +461,8 @@ mod tests {
     #[test]
     fn round_trip_restores_everything() {
         let sim = stepping();
-        let bytes = encode(MachineState::Instantiated, &sim, &GUID);
-        let (state, back) = decode::<Oscillator, MachineState>(&bytes, &GUID).unwrap();
+        let bytes = encode(MachineState::Instantiated, &sim, &ID);
+        let (state, back) = decode::<Oscillator, MachineState>(&bytes, &ID).unwrap();
         assert_eq!(state, MachineState::Instantiated);
         assert_eq!(back.model, sim.model);
         assert_eq!(back.solver, sim.solver);
@@ -465,19 +475,19 @@ mod tests {
         // The test model selects Dormand-Prince: after initialization an RK4
         // in the blob contradicts its parameters.
         let sim = stepping();
-        let bytes = encode(MachineState::StepComplete, &sim, &GUID);
-        let err = decode::<Oscillator, MachineState>(&bytes, &GUID)
+        let bytes = encode(MachineState::StepComplete, &sim, &ID);
+        let err = decode::<Oscillator, MachineState>(&bytes, &ID)
             .err()
             .unwrap();
         assert!(err.contains("solver differs"), "{err}");
         // Before initialization the solver is only built later: no contradiction.
-        let bytes = encode(MachineState::Instantiated, &sim, &GUID);
-        assert!(decode::<Oscillator, MachineState>(&bytes, &GUID).is_ok());
+        let bytes = encode(MachineState::Instantiated, &sim, &ID);
+        assert!(decode::<Oscillator, MachineState>(&bytes, &ID).is_ok());
     }
 
     #[test]
     fn another_fmus_state_is_refused() {
-        let bytes = encode(MachineState::StepComplete, &stepping(), &GUID);
+        let bytes = encode(MachineState::StepComplete, &stepping(), &ID);
         let err = decode::<Oscillator, MachineState>(&bytes, &[8; 16])
             .err()
             .unwrap();

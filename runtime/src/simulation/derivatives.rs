@@ -189,8 +189,9 @@ impl<M: FmuModel> Simulation<M> {
         Ok(())
     }
 
-    /// `fmi2GetRealOutputDerivatives` at the current communication point,
-    /// from the model's own equations: `dy/dt = dy/dx f + dy/du u'` and
+    /// `fmi2GetRealOutputDerivatives` and `fmi3GetOutputDerivatives` at the
+    /// current communication point, from the model's own equations:
+    /// `dy/dt = dy/dx f + dy/du u'` and
     /// `d2y/dt2 = dy/dx (df/dx f + df/du u') + dy/du u''` (exact for outputs
     /// linear in the knowns, which the declarations check where order 2 is
     /// declared). `u'`, `u''` are the inputs' derivatives.

@@ -128,8 +128,8 @@ pub(crate) struct Unsearched {
 impl<M: FmuModel> Simulation<M> {
     /// The end of a step of `h` from the communication point `t`, if the
     /// step may be taken. Inlined, its messages out of line: it runs on
-    /// every `fmi2DoStep`, and the formatting's stack frame cost more than
-    /// the checks (measured: 72 instructions a call before).
+    /// every `fmi2DoStep` and `fmi3DoStep`, and the formatting's stack frame
+    /// cost more than the checks (measured: 72 instructions a call before).
     #[inline]
     pub fn check_step(&self, t: f64, h: f64) -> Result<f64, Refusal> {
         if !(h > 0.0 && h.is_finite()) {
