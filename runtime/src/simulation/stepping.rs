@@ -450,7 +450,7 @@ impl<M: FmuModel> Stepper<'_, M> {
                 plan.budget.check_reach(t, h, t_end)?;
             }
             self.solver
-                .step(sys, plan.heading, plan.limit, &mut plan.budget)?;
+                .step(sys, (plan.heading, plan.limit), &mut plan.budget)?;
             plan.accepted += 1;
             stepped = true;
             if let Some((t, x)) = self.solver.position() {

@@ -214,27 +214,13 @@ impl<S: StateVector> Embedded<S> for Dop853Method {
         reject_max: 1.0,
     };
     const ORDER: f64 = 8.0;
-    explicit_pair!();
     /// k1, k6 .. k13 (k2 .. k5 have no weight in the extension; k13 is the
     /// derivative at the end).
     type Stages = [S; 9];
     /// Hairer's rcont1 .. rcont8.
     type Dense = [S; 8];
 
-    #[inline]
-    fn trial<O: OdeSystem<S>>(
-        sys: &mut O,
-        _: &(),
-        tol: &Tolerance,
-        step: TrialStep<'_, S>,
-    ) -> Trial<S, Self::Stages> {
-        let TrialStep {
-            t,
-            y,
-            f0: k1,
-            h,
-            t_new,
-        } = step;
+    explicit_pair!(|sys, tol, (t, y, k1, h, t_new)| {
         let k1 = *k1;
         let y = *y;
         let k2 = sys.f(t + C2 * h, &(y + k1 * (A2_1 * h)));
@@ -311,7 +297,7 @@ impl<S: StateVector> Embedded<S> for Dop853Method {
             err: if err.is_finite() { err } else { f64::INFINITY },
             stages: [k1, k6, k7, k8, k9, k10, k11, k12, k13],
         }
-    }
+    });
 
     /// The three more stages of the extension, then its coefficients.
     #[inline]

@@ -70,25 +70,11 @@ impl<S: StateVector> Embedded<S> for Dopri5 {
         reject_max: 1.0,
     };
     const ORDER: f64 = 5.0;
-    explicit_pair!();
     /// k1, k3, k4, k5, k6, k7 (k2 has no weight in the extension).
     type Stages = [S; 6];
     /// Hairer's rcont1 .. rcont5.
     type Dense = [S; 5];
-    #[inline]
-    fn trial<O: OdeSystem<S>>(
-        sys: &mut O,
-        _: &(),
-        tol: &Tolerance,
-        step: TrialStep<'_, S>,
-    ) -> Trial<S, Self::Stages> {
-        let TrialStep {
-            t,
-            y,
-            f0: k1,
-            h,
-            t_new,
-        } = step;
+    explicit_pair!(|sys, tol, (t, y, k1, h, t_new)| {
         let k2 = sys.f(t + C2 * h, &(*y + *k1 * (A21 * h)));
         let k3 = sys.f(t + C3 * h, &(*y + (*k1 * A31 + k2 * A32) * h));
         let k4 = sys.f(t + C4 * h, &(*y + (*k1 * A41 + k2 * A42 + k3 * A43) * h));
@@ -111,7 +97,7 @@ impl<S: StateVector> Embedded<S> for Dopri5 {
             err: if err.is_finite() { err } else { f64::INFINITY },
             stages: [*k1, k3, k4, k5, k6, k7],
         }
-    }
+    });
 
     #[inline]
     fn dense<O: OdeSystem<S>>(_: &mut O, _: f64, k: &[S; 6], y0: &S, y1: &S, h: f64) -> [S; 5] {

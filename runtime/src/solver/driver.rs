@@ -10,7 +10,8 @@
 //! [`ErrorControlled::interpolate`] reads the solution anywhere in the last
 //! step; [`ErrorControlled::restart`] puts it somewhere else.
 
-use super::{Budget, Failure, OdeSystem, StateVector, TIME_EPS, error_norm, reaches};
+use super::fast::{pow, pow_ratio};
+use super::{Budget, DenseStates, Failure, OdeSystem, StateVector, TIME_EPS, reaches};
 
 /// The step-size controller's constants (Hairer, Norsett & Wanner I, II.4):
 /// after an accepted step of size `h` with error norm `err` the next one is
@@ -152,34 +153,6 @@ impl<'a, S> TrialStep<'a, S> {
     }
 }
 
-/// A continuous extension as numbers (for FMU states): the states it is
-/// made of, one after another; any array of states is one.
-pub(crate) trait DenseStates<S>: Sized {
-    /// How many numbers it holds.
-    const LEN: usize;
-    fn to_values(&self, out: &mut Vec<f64>);
-    /// From [`DenseStates::to_values`]'s numbers (`LEN` of them).
-    fn from_values(values: &[f64]) -> Self;
-}
-
-impl<S: StateVector, const N: usize> DenseStates<S> for [S; N] {
-    const LEN: usize = N * S::DIM;
-
-    fn to_values(&self, out: &mut Vec<f64>) {
-        self.iter()
-            .for_each(|r| out.extend_from_slice(r.as_slice()));
-    }
-
-    fn from_values(values: &[f64]) -> Self {
-        std::array::from_fn(|i| {
-            let mut r = S::zeros();
-            r.as_mut_slice()
-                .copy_from_slice(&values[i * S::DIM..(i + 1) * S::DIM]);
-            r
-        })
-    }
-}
-
 /// Relative and absolute tolerance (state units) of the error control.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Tolerance {
@@ -195,105 +168,20 @@ impl Tolerance {
     }
 }
 
-/// `x^e` for the controller's fractional exponents, x > 0 (an infinite error
-/// gives infinity, 0 gives 0): `exp2(e log2 x)` with both to about 1e-4
-/// relative. The controller multiplies the step by a safety factor of 0.9
-/// anyway; what matters is that the factor is cheap (a few dozen
-/// instructions instead of the 200 of two correctly rounded libm calls, once
-/// per step) and the same on every platform (plain arithmetic).
+/// The error norm of the error-controlled methods: the RMS of `e` weighted
+/// by `atol + rtol max(|y0|, |y1|)` (Hairer, Norsett & Wanner, II.4).
 #[inline]
-fn pow(x: f64, e: f64) -> f64 {
-    fast::exp2(e * fast::log2(x))
-}
-
-/// `a^p / b^q` for a, b > 0 with one exp2 (see [`pow`]).
-#[inline]
-fn pow_ratio(a: f64, p: f64, b: f64, q: f64) -> f64 {
-    fast::exp2(p * fast::log2(a) - q * fast::log2(b))
-}
-
-/// Approximations of `log2` and `exp2` for the step-size controller,
-/// without calls (no `floor`, no recursion), so that they inline.
-mod fast {
-    /// 2^54, to scale subnormals into the normal range.
-    const TWO_54: f64 = 18014398509481984.0;
-
-    /// `log2 x` for x > 0 (and +inf for +inf, -inf for 0): the exponent,
-    /// plus a quintic in the mantissa m in [1, 2) fitted to log2 m (error
-    /// below 1e-4 absolute).
-    #[inline]
-    pub fn log2(x: f64) -> f64 {
-        if !(x > 0.0 && x < f64::INFINITY) {
-            return if x == 0.0 {
-                f64::NEG_INFINITY
-            } else {
-                f64::INFINITY
-            };
-        }
-        // Subnormals: scale into the normal range first.
-        let (x, offset) = if x < f64::MIN_POSITIVE {
-            (x * TWO_54, -54.0)
-        } else {
-            (x, 0.0)
-        };
-        let bits = x.to_bits();
-        let exponent = ((bits >> 52) & 0x7ff) as i64 - 1023;
-        let m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
-        // Least-squares quintic of log2 on [1, 2] (error 3e-5).
-        let p = -2.786812953866816
-            + m * (5.046876044973777
-                + m * (-3.492494279876412
-                    + m * (1.5939013634971746
-                        + m * (-0.4048671744185487 + m * (0.043428907822058785)))));
-        exponent as f64 + offset + p
-    }
-
-    /// `2^y` (0 below -1022, +inf above 1023): 2 to the integer part, times
-    /// a quartic in the fraction (error below 1e-5 relative).
-    #[inline]
-    pub fn exp2(y: f64) -> f64 {
-        if y.is_nan() {
-            return y;
-        }
-        if y < -1022.0 {
-            return 0.0;
-        }
-        if y > 1023.0 {
-            return f64::INFINITY;
-        }
-        // floor(y) without a call: truncation, one down for negatives.
-        let truncated = y as i64;
-        let n = truncated - i64::from((truncated as f64) > y);
-        let f = y - n as f64;
-        // Least-squares quartic of 2^f on [0, 1] (relative error 7e-6).
-        let p = 1.0000072832543412
-            + f * (0.6929312891618585
-                + f * (0.24171026247088923
-                    + f * (0.051666877430604045 + f * (0.013676531087915745))));
-        f64::from_bits(((n + 1023) as u64) << 52) * p
-    }
-
-    #[cfg(test)]
-    mod tests {
-        #[test]
-        fn close_to_the_exact_functions() {
-            let mut x = 1e-300;
-            while x < 1e300 {
-                let (l, e) = (super::log2(x), x.log2());
-                assert!((l - e).abs() < 2e-4, "log2({x}) = {l} vs {e}");
-                x *= 1.37;
-            }
-            let mut y = -1000.0;
-            while y < 1000.0 {
-                let (p, e) = (super::exp2(y), y.exp2());
-                assert!((p / e - 1.0).abs() < 2e-5, "exp2({y}) = {p} vs {e}");
-                y += 0.173;
-            }
-            assert_eq!(super::log2(f64::INFINITY), f64::INFINITY);
-            assert_eq!(super::exp2(f64::NEG_INFINITY), 0.0);
-            assert!((super::log2(f64::MIN_POSITIVE / 4.0) + 1024.0).abs() < 1e-4);
-        }
-    }
+fn error_norm<S: StateVector>(rtol: f64, atol: f64, e: &S, y0: &S, y1: &S) -> f64 {
+    let sum: f64 = e
+        .as_slice()
+        .iter()
+        .zip(y0.as_slice().iter().zip(y1.as_slice()))
+        .map(|(e, (a, b))| {
+            let r = e / (atol + rtol * a.abs().max(b.abs()));
+            r * r
+        })
+        .sum();
+    (sum / S::DIM.max(1) as f64).sqrt()
 }
 
 /// Where the integrator stands: the end of its last accepted step.

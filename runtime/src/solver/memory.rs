@@ -3,7 +3,8 @@
 //! restored FMU replays bit for bit. The byte format around these numbers
 //! is the FMU-state format's (`crate::snapshot`).
 
-use super::driver::{DenseStates, Embedded, ErrorControlled, Extension, LastStep, Position};
+use super::DenseStates;
+use super::driver::{Embedded, ErrorControlled, Extension, LastStep, Position};
 use super::{Dop853, DormandPrince45, Rk4, Rosenbrock23, Solver, StateVector};
 
 /// Where the numbers go.
