@@ -1,0 +1,4 @@
+// The instance, the FMU-state format and the state table are not public.
+use fmu_runtime::snapshot;
+
+fn main() {}
