@@ -17,7 +17,7 @@
 //! 5. logs a refusal with the function's name and returns its status.
 //!
 //! Pointer arguments are turned into references and slices only through the
-//! checked helpers here ([`slice`], [`slice_mut`], [`out`], [`string`],
+//! checked helpers here ([`slice()`], [`slice_mut`], [`out`], [`string`],
 //! [`strings`]), inside the body, so they are under the barrier too.
 
 use std::any::Any;
@@ -232,7 +232,7 @@ fn admissible<M: FmuModel, V: Version>(
 /// An array argument for the call log: its first values, or NULL.
 ///
 /// # Safety
-/// As for [`slice`].
+/// As for [`slice()`].
 pub unsafe fn show<T: std::fmt::Debug>(ptr: *const T, n: usize) -> String {
     const SHOWN: usize = 8;
     // SAFETY: the caller's contract; `slice` checks NULL, alignment, length.

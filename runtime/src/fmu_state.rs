@@ -47,7 +47,7 @@ unsafe fn snapshot<'a, M: FmuModel, V: Version>(
 /// NULL, else the one it points to.
 ///
 /// # Safety
-/// `*state` is NULL or an FMU state of this FMU (see [`snapshot`]).
+/// `*state` is NULL or an FMU state of this FMU (see [`snapshot()`]).
 unsafe fn store<M: FmuModel, V: Version>(
     i: &Instance<M, V>,
     state: &mut *mut c_void,

@@ -124,7 +124,7 @@ impl<M: FmuModel, V: Version> Instance<M, V> {
         Ok(Status::Ok)
     }
 
-    /// `Set{Real,Integer,Float64,Int32}` (see [`Simulation::set`]).
+    /// `Set{Real,Integer,Float64,Int32}` (see `Simulation::set`).
     pub fn set<T: Scalar>(&mut self, vrs: &[u32], values: &[T]) -> CallResult {
         self.sim.set(self.phase(), vrs, values)?;
         Ok(Status::Ok)

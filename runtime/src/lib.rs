@@ -224,7 +224,7 @@ pub mod capabilities {
     };
 }
 
-/// What [`export_fmi2!`] and [`export_fmi3!`] expand to calls of; not an API.
+/// What `export_fmi2!` and `export_fmi3!` expand to calls of; not an API.
 #[doc(hidden)]
 pub mod __private {
     pub use crate::logging::Sink;

@@ -104,7 +104,7 @@ pub trait Version: Sized + 'static {
 }
 
 /// One version's `MachineState` enum with its codes (also the snapshot's
-/// codes), [`MachineState::ALL`], the standard's names for messages, and its
+/// codes), `MachineState::ALL`, the standard's names for messages, and its
 /// [`MachineCode`]: the generic part of both versions' state machines. Each
 /// version lists its own states, which the standards define differently.
 macro_rules! machine_states {

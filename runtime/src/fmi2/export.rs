@@ -12,8 +12,8 @@
 
 /// One `extern "C"` entry point that takes an instance: the panic barrier,
 /// the state table, the call log and the pointer checks of
-/// [`boundary::call`](crate::boundary::call) around `body` (see
-/// [`fmi_entry!`](crate::fmi_entry)).
+/// `boundary::call` around `body` (see `fmi_entry!`). Plain names: rustdoc
+/// checks no links in `#[doc(hidden)]` items.
 #[doc(hidden)]
 #[macro_export]
 macro_rules! fmi2_entry {

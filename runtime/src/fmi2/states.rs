@@ -1,7 +1,7 @@
 //! The state machines of Co-Simulation and Model Exchange and the one table
 //! of which call is allowed in which state (FMI 2.0.5, sections 4.2.4 and
 //! 3.2.3). An instance only ever enters the states of its own interface, so
-//! one table serves both; [`Call::interface`] says which functions belong to
+//! one table serves both; [`interface`](version::Call::interface) says which functions belong to
 //! one interface only.
 
 use crate::version::{self, Belongs, Interface};

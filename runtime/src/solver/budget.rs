@@ -4,7 +4,7 @@
 use super::Failure;
 
 /// Internal steps (accepted or rejected) allowed per communication step or
-/// [`Solver::advance`] call: a bound on the cost of one call (a few ms; a
+/// [`Solver::advance`](super::Solver::advance) call: a bound on the cost of one call (a few ms; a
 /// step that plainly cannot be reached is refused much sooner, from the
 /// forecast of settled step sizes).
 pub const MAX_STEPS_PER_CALL: u32 = 10_000;
