@@ -17,7 +17,7 @@ pub enum Status {
 }
 
 impl Status {
-    /// The name after the C API's prefix: `OK` as in `fmi2OK`.
+    /// The name after the C API's prefix: `OK` as in `fmi2OK` and `fmi3OK`.
     pub fn name(self) -> &'static str {
         match self {
             Self::Ok => "OK",

@@ -78,8 +78,8 @@ pub trait Version: Sized + 'static {
     const TERMINATED: Self::State;
     /// Entered after an internal error (a caught panic).
     const ERROR: Self::State;
-    /// The prefix of the C API's names ("fmi2"), for the call log's
-    /// `fmi2Error`.
+    /// The prefix of the C API's names ("fmi2", "fmi3"), for the call log's
+    /// `fmi2Error` or `fmi3Error`.
     const PREFIX: &'static str;
     /// What a state allows to be set.
     fn phase(state: Self::State) -> Phase;
