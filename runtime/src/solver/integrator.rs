@@ -20,9 +20,9 @@ pub enum Solver<S: StateVector> {
 }
 
 /// `$ec` for the error-controlled methods, with `$s` bound to their step
-/// loop (`ErrorControlled`: all three are one loop around their pair), and
-/// `$rk` for RK4, with `$r` bound to it: the one place that lists the
-/// methods.
+/// loop ([`ErrorControlled`](super::ErrorControlled): all three are one
+/// loop around their pair), and `$rk` for RK4, with `$r` bound to it: the
+/// one place that lists the methods.
 macro_rules! by_method {
     ($solver:expr, $s:ident => $ec:expr, $r:pat => $rk:expr) => {
         match $solver {
