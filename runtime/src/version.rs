@@ -78,8 +78,8 @@ pub trait Version: Sized + 'static {
     const TERMINATED: Self::State;
     /// Entered after an internal error (a caught panic).
     const ERROR: Self::State;
-    /// The prefix of the C API's names ("fmi2"), for the call log's
-    /// `fmi2Error`.
+    /// The prefix of the C API's names ("fmi2", "fmi3"), for the call log's
+    /// `fmi2Error` or `fmi3Error`.
     const PREFIX: &'static str;
     /// What a state allows to be set.
     fn phase(state: Self::State) -> Phase;
@@ -104,7 +104,7 @@ pub trait Version: Sized + 'static {
 }
 
 /// One version's `MachineState` enum with its codes (also the snapshot's
-/// codes), [`MachineState::ALL`], the standard's names for messages, and its
+/// codes), `MachineState::ALL`, the standard's names for messages, and its
 /// [`MachineCode`]: the generic part of both versions' state machines. Each
 /// version lists its own states, which the standards define differently.
 macro_rules! machine_states {

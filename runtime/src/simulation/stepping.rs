@@ -128,8 +128,8 @@ pub(crate) struct Unsearched {
 impl<M: FmuModel> Simulation<M> {
     /// The end of a step of `h` from the communication point `t`, if the
     /// step may be taken. Inlined, its messages out of line: it runs on
-    /// every `fmi2DoStep`, and the formatting's stack frame cost more than
-    /// the checks (measured: 72 instructions a call before).
+    /// every `fmi2DoStep` and `fmi3DoStep`, and the formatting's stack frame
+    /// cost more than the checks (measured: 72 instructions a call before).
     #[inline]
     pub fn check_step(&self, t: f64, h: f64) -> Result<f64, Refusal> {
         if !(h > 0.0 && h.is_finite()) {
@@ -450,7 +450,7 @@ impl<M: FmuModel> Stepper<'_, M> {
                 plan.budget.check_reach(t, h, t_end)?;
             }
             self.solver
-                .step(sys, plan.heading, plan.limit, &mut plan.budget)?;
+                .step(sys, (plan.heading, plan.limit), &mut plan.budget)?;
             plan.accepted += 1;
             stepped = true;
             if let Some((t, x)) = self.solver.position() {
