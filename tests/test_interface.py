@@ -16,6 +16,7 @@ from pendulum_fmu import reference as R
 from pendulum_fmu.angles import phi_of
 from pendulum_fmu.experiments import grid, tutorial_F
 from pendulum_fmu.fmu import DISCARD, ERROR, LOGBOOK, OK, STATUS_NAMES, WARNING
+from support.probes import set_status
 
 # ---- the package ------------------------------------------------------------
 
@@ -194,7 +195,7 @@ def test_set_permissions_follow_the_xml(model, sim_factory, state):
         if sv.type in ("Integer", "Enumeration", "Boolean"):
             value = int(value)
         mark = LOGBOOK.mark()
-        st = s.set_status(sv.name, value)
+        st = set_status(s, sv.name, value)
         if allowed and st != OK:
             wrong.append(
                 f"{sv.name} ({sv.causality}/{sv.variability}/{sv.initial}): "

@@ -50,11 +50,11 @@ def refusal(fmu, values: dict, tolerance=None, stop=None) -> str | None:
         inst = model.instance(name=unique_name("check"), instantiate=False)
         inst.instantiate(callbacks=cb)
         try:
-            inst.fmu.setupExperiment(tolerance=tolerance, startTime=0.0, stopTime=stop)
+            inst.setup(tolerance=tolerance, start=0.0, stop=stop)
             inst.set(**values)
-            inst.fmu.enterInitializationMode()
-            inst.fmu.exitInitializationMode()
-            inst.fmu.terminate()  # (the state allows it: initialized)
+            inst.enter_init()
+            inst.exit_init()
+            inst.terminate()  # (the state allows it: initialized)
         except FMICallException as e:
             said = [m for s, m in messages if s >= ERROR]
             return "; ".join(said) or str(e)

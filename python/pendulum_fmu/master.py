@@ -58,7 +58,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import fmi2LastSuccessfulTime, fmi2Terminated
 
 from pendulum_fmu import paths
 from pendulum_fmu.experiments import R_STEP, R_STEP_TIME, THETA0
@@ -127,142 +126,218 @@ def run(
         raise ValueError(f"coupling {coupling!r}")
     if lagged and coupling != "jacobi":
         raise ValueError("lagged is a variant of jacobi")
-    n = int(round(t_end / h))
-    k_step = int(round(r_step_time / h))
     reuse = instances is not None
-    if reuse:
-        pend, ctrl = instances
-    else:
-        models = (
-            Model(pendulum_fmu or paths.pendulum_fmu()),
-            Model(controller_fmu or paths.controller_fmu()),
-        )
-        pend, ctrl = (
-            m.instance(name=name, instantiate=False)
-            for m, name in zip(models, ("pendulum", "controller"), strict=True)
-        )
-    rows = np.full((n + 1, len(COLUMNS)), np.nan)
-    every = max(1, n // 100)  # progress: every 1 % of the steps
-    where, t = "instantiate", 0.0
+    pend, ctrl = instances if reuse else _fresh_instances(pendulum_fmu, controller_fmu)
+    loop = _Loop(
+        pend,
+        ctrl,
+        h=h,
+        t_end=t_end,
+        coupling=coupling,
+        derivatives=derivatives,
+        lagged=lagged,
+        init_propagation=init_propagation,
+        r_step_time=r_step_time,
+        r_step=r_step,
+        guard=guard,
+        progress=progress,
+    )
     res = {}
+    try:
+        loop.start(reuse, tolerance, theta0, pendulum_params or {}, controller_params or {})
+        loop.advance()
+        res = dict(status="ok")
+    except _Diverged as e:
+        res = dict(status="diverged", message=str(e), failed_at=loop.t)
+    except FMICallException as e:
+        res = loop.failure(e)
+    finally:
+        if not reuse:
+            loop.release(failed=res.get("info", {}).get("status_code", 0) >= 3)
+    return loop.result(res)
 
-    def sample(inst, names):  # values, and with derivatives orders 1 and 2
+
+def _fresh_instances(pendulum_fmu, controller_fmu):
+    """The two FMUs extracted (the built ones by default), their instances not instantiated."""
+    models = (
+        Model(pendulum_fmu or paths.pendulum_fmu()),
+        Model(controller_fmu or paths.controller_fmu()),
+    )
+    return tuple(
+        m.instance(name=name, instantiate=False)
+        for m, name in zip(models, ("pendulum", "controller"), strict=True)
+    )
+
+
+class _Loop:
+    """One run of the closed loop on two instances: started (start), stepped to t_end
+    (advance), its failure read (failure), the instances released (release) and the rows
+    recorded at the communication points made a Result (result).  `where` names the phase
+    (instantiate, initialization, step) and `t` the start of the step under way."""
+
+    def __init__(
+        self,
+        pend,
+        ctrl,
+        *,
+        h,
+        t_end,
+        coupling,
+        derivatives,
+        lagged,
+        init_propagation,
+        r_step_time,
+        r_step,
+        guard,
+        progress,
+    ):
+        self.pend, self.ctrl = pend, ctrl
+        self.h, self.t_end = h, t_end
+        self.coupling, self.derivatives, self.lagged = coupling, derivatives, lagged
+        self.init_propagation = init_propagation
+        self.r_step = r_step
+        self.guard, self.progress = guard, progress
+        self.n = int(round(t_end / h))
+        self.k_step = int(round(r_step_time / h))
+        self.rows = np.full((self.n + 1, len(COLUMNS)), np.nan)
+        self.every = max(1, self.n // 100)  # progress: every 1 % of the steps
+        self.where, self.t = "instantiate", 0.0
+
+    # ---- start and steps ----------------------------------------------------------------
+    def start(self, reuse, tolerance, theta0, pendulum_params, controller_params):
+        """Instantiate (or fmi2Reset), set up, set the start values and initialize both FMUs,
+        with the initial propagation of the outputs in dependency order."""
+        pend, ctrl = self.pend, self.ctrl
+        for s in (pend, ctrl):
+            if reuse:
+                s.reset()
+            else:
+                s.instantiate()
+            s.setup(tolerance=tolerance if s is pend else None, start=0.0, stop=self.t_end)
+        pend.set(theta=theta0)
+        pend.set(**pendulum_params)
+        ctrl.set(**controller_params)
+        ctrl.set(r=self.r_step if self.k_step <= 0 else 0.0)
+        self.where = "initialization"
+        for s in (pend, ctrl):
+            s.enter_init()
+        ctrl.set_many(MEASURED, pend.get(*MEASURED))  # initial propagation, dependency order
+        if self.init_propagation:
+            pend.set(F=ctrl.get("F")[0])
+        for s in (pend, ctrl):
+            s.exit_init()
+        self.where = "step"
+        if self.derivatives and self.lagged:  # (output derivatives: from stepComplete on)
+            self.derivatives_in_order()  # initial propagation of the derivatives
+
+    def advance(self):
+        """Every communication step: the exchange at t_k, then both FMUs step from t_k; and
+        the exchange at t_end."""
+        pend, ctrl, h = self.pend, self.ctrl, self.h
+        zeros = [0.0] * len(MEASURED)
+        no_slope = (zeros, zeros) if self.derivatives else None
+        for k in range(self.n):
+            self.t = t = k * h
+            self.exchange(k)
+            pend.step(t, h)  # jacobi: both step from the values at t
+            if self.coupling == "gauss-seidel":  # the controller sees y(t + h) as constant
+                self.put(ctrl, MEASURED, (pend.get(*MEASURED), no_slope))  # over its step
+            ctrl.step(t, h)
+        self.t = self.n * h
+        self.exchange(self.n)
+
+    # ---- the exchange at a communication point ------------------------------------------
+    def sample(self, inst, names):
+        """Values, and with derivatives orders 1 and 2."""
         vals = inst.get(*names)
-        if not derivatives:
+        if not self.derivatives:
             return vals, None
         return vals, (inst.get_output_derivatives(names, 1), inst.get_output_derivatives(names, 2))
 
-    def put(inst, names, sampled):
+    def put(self, inst, names, sampled):
         vals, ders = sampled
         inst.set_many(names, vals)
         if ders is not None:
             inst.set_input_derivatives(names, 1, ders[0])
             inst.set_input_derivatives(names, 2, ders[1])
 
-    def derivatives_in_order():
+    def derivatives_in_order(self):
         """Orders 1, 2 in dependency order: the pendulum's y^(n) depends on F^(n-1) (v' = a
         depends on F, v'' on dF/dt), the controller's F^(n) on y^(n)."""
+        pend, ctrl = self.pend, self.ctrl
         for order in (1, 2):
             ctrl.set_input_derivatives(
                 MEASURED, order, pend.get_output_derivatives(MEASURED, order)
             )
             pend.set_input_derivatives(["F"], order, ctrl.get_output_derivatives(["F"], order))
 
-    def exchange(k):
-        """Communication point t_k: bring the inputs of both FMUs up to date."""
-        if lagged:  # every output sampled before any input is set
-            yF = sample(ctrl, ["F"])
-            y = sample(pend, MEASURED)
-            if k == k_step:
-                ctrl.set(r=r_step)
-            put(ctrl, MEASURED, y)
-            if k > 0 or init_propagation:
-                put(pend, ["F"], yF)
+    def exchange(self, k):
+        """Communication point t_k: bring the inputs of both FMUs up to date, record the
+        values, ask the guard, report progress."""
+        pend, ctrl = self.pend, self.ctrl
+        if self.lagged:  # every output sampled before any input is set
+            yF = self.sample(ctrl, ["F"])
+            y = self.sample(pend, MEASURED)
+            if k == self.k_step:
+                ctrl.set(r=self.r_step)
+            self.put(ctrl, MEASURED, y)
+            if k > 0 or self.init_propagation:
+                self.put(pend, ["F"], yF)
         else:  # dependency order: y(t) -> controller -> F(t) -> ...
-            if k == k_step:
-                ctrl.set(r=r_step)
-            if coupling == "jacobi":  # (gauss-seidel: set after the pendulum's step)
+            if k == self.k_step:
+                ctrl.set(r=self.r_step)
+            if self.coupling == "jacobi":  # (gauss-seidel: set after the pendulum's step)
                 ctrl.set_many(MEASURED, pend.get(*MEASURED))
-            if k > 0 or init_propagation:
+            if k > 0 or self.init_propagation:
                 pend.set(F=ctrl.get("F")[0])
-                if derivatives:
-                    derivatives_in_order()
-        rows[k] = values = pend.get(*COLUMNS)
-        if guard is not None:
-            message = guard(k * h, values)
+                if self.derivatives:
+                    self.derivatives_in_order()
+        self.rows[k] = values = pend.get(*COLUMNS)
+        if self.guard is not None:
+            message = self.guard(k * self.h, values)
             if message:
                 raise _Diverged(message)
-        if progress is not None and (k % every == 0 or k == n):
-            progress(k * h, t_end)
+        if self.progress is not None and (k % self.every == 0 or k == self.n):
+            self.progress(k * self.h, self.t_end)
 
-    try:
-        for s in (pend, ctrl):
-            if reuse:
-                s.fmu.reset()
-            else:
-                s.instantiate()
-            s.fmu.setupExperiment(
-                tolerance=tolerance if s is pend else None, startTime=0.0, stopTime=t_end
-            )
-        pend.set(theta=theta0)
-        pend.set(**(pendulum_params or {}))
-        ctrl.set(**(controller_params or {}))
-        ctrl.set(r=r_step if k_step <= 0 else 0.0)
-        where = "initialization"
-        for s in (pend, ctrl):
-            s.fmu.enterInitializationMode()
-        ctrl.set_many(MEASURED, pend.get(*MEASURED))  # initial propagation, dependency order
-        if init_propagation:
-            pend.set(F=ctrl.get("F")[0])
-        for s in (pend, ctrl):
-            s.fmu.exitInitializationMode()
-        where = "step"
-        if derivatives and lagged:  # (output derivatives: from stepComplete on)
-            derivatives_in_order()  # initial propagation of the derivatives
-        no_slope = ([0.0] * len(MEASURED), [0.0] * len(MEASURED)) if derivatives else None
-        for k in range(n):
-            t = k * h
-            exchange(k)
-            pend.fmu.doStep(t, h)  # jacobi: both step from the values at t
-            if coupling == "gauss-seidel":  # the controller sees y(t + h) as constant values
-                put(ctrl, MEASURED, (pend.get(*MEASURED), no_slope))  # over its step
-            ctrl.fmu.doStep(t, h)
-        t = n * h
-        exchange(n)
-        res = dict(status="ok")
-    except _Diverged as e:
-        res = dict(status="diverged", message=str(e), failed_at=t)
-    except FMICallException as e:
+    # ---- the end ----------------------------------------------------------------------------
+    def failure(self, e: FMICallException) -> dict:
+        """The Result fields of a failed FMI call: discard or error, where and when; on a
+        discard, the last successful time of the FMU that says it terminated."""
         res = dict(
             status="discard" if e.status == 2 else "error",
-            message=f"{where}: {e}",
-            failed_at=t if where == "step" else None,
+            message=f"{self.where}: {e}",
+            failed_at=self.t if self.where == "step" else None,
             info={
                 "status_code": e.status,
                 "status_name": STATUS_NAMES.get(e.status, str(e.status)),
             },
         )
         if e.status == 2:
-            for s in (pend, ctrl):  # the FMU that discarded says where it stopped
+            for s in (self.pend, self.ctrl):  # the FMU that discarded says where it stopped
                 try:
-                    if s.fmu.getBooleanStatus(fmi2Terminated):
+                    if s.terminated():
                         res.update(
-                            last_successful_time=s.fmu.getRealStatus(fmi2LastSuccessfulTime),
+                            last_successful_time=s.last_successful_time(),
                             terminated=True,
                             message=f"{s.name}: {res['message']}",
                         )
                         break
                 except FMICallException:
                     pass
-    finally:
-        if not reuse:  # fmi2Terminate only where the state allows it: after initialization,
-            #             and not after fmi2Error/fmi2Fatal (state error/fatal)
-            failed = res.get("info", {}).get("status_code", 0) >= 3
-            initialized = where == "step" and not failed
-            for s in (pend, ctrl):
-                s.close(terminate=initialized)
-                s.model.cleanup()
-    ok = ~np.isnan(rows[:, 0])
-    tt = np.arange(n + 1) * h
-    cols = {k: rows[ok, i] for i, k in enumerate(COLUMNS)}
-    return Result(t=tt[ok], **cols, **res)
+        return res
+
+    def release(self, failed: bool):
+        """Free both instances and their extracted FMUs: fmi2Terminate only where the state
+        allows it, after initialization, and not after fmi2Error/fmi2Fatal (state
+        error/fatal)."""
+        initialized = self.where == "step" and not failed
+        for s in (self.pend, self.ctrl):
+            s.close(terminate=initialized)
+            s.model.cleanup()
+
+    def result(self, res: dict) -> Result:
+        ok = ~np.isnan(self.rows[:, 0])
+        tt = np.arange(self.n + 1) * self.h
+        cols = {k: self.rows[ok, i] for i, k in enumerate(COLUMNS)}
+        return Result(t=tt[ok], **cols, **res)

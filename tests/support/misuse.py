@@ -48,6 +48,7 @@ from pendulum_fmu.fmu import (
     status_name,
 )
 from support import emit, hexs, ints, reals, unhex, vrs
+from support.probes import completed_step, other_raw, unknown_vr
 
 ERR, OK_ = (ERROR,), (OK,)
 NULL_COMPONENT = "null-component"  # marker: the call had no instance, no log message possible
@@ -89,7 +90,7 @@ def me(name, phase, call, *expected):
 def vr(*names):
     """The value references of names, given the instance ("?": one no Real variable has)."""
     return lambda s: vrs(
-        *(s.model.unknown_vr("Real") if n == "?" else s.model.vr(n) for n in names)
+        *(unknown_vr(s.model, "Real") if n == "?" else s.model.vr(n) for n in names)
     )
 
 
@@ -99,7 +100,9 @@ def raw(fname, *args, other=None):
 
     def call(s):
         values = [a(s) if callable(a) else a for a in args]
-        return [s.raw(fname, s.c, *values) if other is None else s.other_raw(fname, other, *values)]
+        return [
+            s.raw(fname, s.c, *values) if other is None else other_raw(s, fname, other, *values)
+        ]
 
     return call
 
@@ -331,7 +334,7 @@ def run_cs(s: Instance, hook, out: dict):
     hook("instantiated")
     s.setup(start=0.0, stop=STOP_CS)
     hook("setup")
-    s.fmu.enterInitializationMode()
+    s.enter_init()
     hook("init")
     s.exit_init()
     y = s.run(
@@ -345,7 +348,7 @@ def run_cs(s: Instance, hook, out: dict):
     )
     out["final"] = hexs(y[-1])
     out["F_final"] = s.get("F")[0]
-    out["time_status"] = s.fmu.getRealStatus(2)
+    out["time_status"] = s.last_successful_time()
     hook("end")
 
 
@@ -364,7 +367,7 @@ def rk4(s: Instance, g, hooks, after_first_step):
         x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         s.call("fmi2SetTime", c_double(g[k + 1]))
         s.call("fmi2SetContinuousStates", reals(*x), NX)
-        enter, term = s.completed_step()
+        enter, term = completed_step(s)
         if enter or term:
             raise RuntimeError(f"completedIntegratorStep asked for enter={enter} term={term}")
         if k == 0:
@@ -374,23 +377,23 @@ def rk4(s: Instance, g, hooks, after_first_step):
 
 def run_me(s: Instance, hook, out: dict):
     def pulse_edge():
-        s.fmu.enterEventMode()
+        s.enter_event_mode()
         s.set(F=0.0)
         hook("pulse_event")
         s.event_iteration()
-        s.fmu.enterContinuousTimeMode()
+        s.enter_continuous_time_mode()
 
     hook("before_instantiate")
     s.instantiate()
     hook("instantiated")
-    s.fmu.setupExperiment(startTime=0.0, stopTime=STOP_ME)
-    s.fmu.enterInitializationMode()
+    s.setup(tolerance=None, start=0.0, stop=STOP_ME)
+    s.enter_init()
     s.set(F=PULSE_AMPLITUDE)
     hook("init")
-    s.fmu.exitInitializationMode()
+    s.exit_init()
     hook("event0")
     s.event_iteration()
-    s.fmu.enterContinuousTimeMode()
+    s.enter_continuous_time_mode()
     hook("ct_start")
     x = rk4(s, GRID_ME, {K_MID_ME: lambda: hook("ct")}, pulse_edge)
     out["final"] = hexs(s.continuous_states())

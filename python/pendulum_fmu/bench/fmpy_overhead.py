@@ -48,7 +48,7 @@ def _initialized(model, name, solver):
     s = model.instance(name=name)
     s.setup(stop=STOP_TIME)
     s.set(solver=solver)
-    s.fmu.enterInitializationMode()
+    s.enter_init()
     s.exit_init()
     return s
 

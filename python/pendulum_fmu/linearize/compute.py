@@ -49,8 +49,8 @@ class FmuPoint:
             raise
         try:
             self.inst.set(**(params or {}))
-            self.inst.fmu.setupExperiment(startTime=0.0)
-            self.inst.fmu.enterInitializationMode()
+            self.inst.setup(tolerance=None, start=0.0)
+            self.inst.enter_init()
         except Exception:
             self.close()
             raise
@@ -69,7 +69,7 @@ class FmuPoint:
         return dict(zip(names, map(float, self.get(names)), strict=True))
 
     def close(self):
-        self.inst.fmu.freeInstance()
+        self.inst.close(terminate=False)
         self.model.cleanup()
 
 

@@ -297,7 +297,7 @@ def _run_open(c, instances, known, progress=None):
     try:
         if instances is not None:
             pend = instances[0]
-            pend.fmu.reset()
+            pend.reset()
             res = fmpy.simulate_fmu(
                 str(pend.model.unzipdir),
                 model_description=pend.model.md,

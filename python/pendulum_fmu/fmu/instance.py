@@ -1,218 +1,29 @@
-"""The one wrapper around fmpy's FMU2Slave and FMU2Model.
-
-* `Model`: an FMU archive, unpacked once, and its modelDescription.xml (fmpy's
-  read_model_description): value references, types, units, start values and the
-  parameters by name.  Nothing about the pendulum is written here: it is all read from the
-  model description.
-* `Instance`: one instance of either interface (Co-Simulation: FMU2Slave, Model Exchange:
-  FMU2Model), with its variables set and read by name, the life cycle, the FMU state,
-  input/output and directional derivatives, and `raw()` for calls that must return their
-  status instead of raising.
-* `LOGBOOK`: the process-wide FMU logger.  fmpy's native proxy (fmpy.logging.addLoggerProxy)
-  formats the printf-style message and has one target per process, so installing it
-  redirects the messages of every instance in the process, fmpy's default callbacks
-  included.  It is installed only where its owner asks (the test suite, a sweep worker);
-  elsewhere instances log through fmpy's default logger, which prints.
+"""One FMU instance of either interface (Co-Simulation: fmpy's FMU2Slave, Model Exchange:
+FMU2Model): its variables set and read by name, the life cycle, the FMU state, input/output
+and directional derivatives, and `raw()` for calls that must return their status instead of
+raising.  Callers go through these methods, not through fmpy's object (`Instance.fmu`), which
+stays reachable for fmpy's own functions (simulate_fmu's fmu_instance).
 """
 
 from __future__ import annotations
 
 import ctypes
 import os
-import shutil
 import threading
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Sequence
 from ctypes import byref, c_double, c_int, c_uint, c_void_p
-from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Model, FMU2Slave, fmi2Discard, fmi2Error, fmi2Fatal, fmi2OK, fmi2Warning
+from fmpy.fmi2 import FMU2Model, FMU2Slave, fmi2LastSuccessfulTime, fmi2Terminated
 
-OK, WARNING, DISCARD, ERROR, FATAL = fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal
-STATUS_NAMES = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
-CO_SIMULATION, MODEL_EXCHANGE = "CoSimulation", "ModelExchange"
+from pendulum_fmu.fmu.logbook import LOGBOOK
+from pendulum_fmu.fmu.model import CO_SIMULATION, MODEL_EXCHANGE
+from pendulum_fmu.fmu.status import WARNING
 
-
-def status_name(status) -> str:
-    return STATUS_NAMES.get(status, str(status)) if isinstance(status, int) else str(status)
-
-
-# ---- the FMU log ----------------------------------------------------------------------------
-
-
-class Logbook:
-    """Every message of every FMU instance of this process, once installed: entries
-    (seq, instance, status, category, message), the last `keep` of them."""
-
-    def __init__(self, keep: int = 10_000):
-        self.keep = keep
-        self.entries: list[tuple[int, str | None, int, str | None, str]] = []
-        self.seq = 0
-        self.lock = threading.Lock()
-        self._callbacks = None
-
-    @property
-    def installed(self) -> bool:
-        return self._callbacks is not None
-
-    def install(self):
-        """Install the logger (once per process); returns the fmi2CallbackFunctions."""
-        if self._callbacks is None:
-            import fmpy
-            from fmpy.fmi2 import (
-                fmi2CallbackAllocateMemoryTYPE,
-                fmi2CallbackFreeMemoryTYPE,
-                fmi2CallbackFunctions,
-                fmi2CallbackLoggerTYPE,
-            )
-            from fmpy.logging import addLoggerProxy
-
-            def dec(b):
-                return None if b is None else b.decode("utf-8", "replace")
-
-            def logger(env, instance, status, category, message):
-                with self.lock:
-                    self.seq += 1
-                    entry = (
-                        self.seq,
-                        dec(instance),
-                        int(status),
-                        dec(category),
-                        dec(message) or "",
-                    )
-                    self.entries.append(entry)
-                    if len(self.entries) > 2 * self.keep:
-                        del self.entries[: -self.keep]
-
-            cb = fmi2CallbackFunctions()
-            cb.logger = fmi2CallbackLoggerTYPE(logger)
-            cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
-            cb.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
-            addLoggerProxy(byref(cb))
-            self._keep_alive = (logger, cb)
-            self._callbacks = cb
-        return self._callbacks
-
-    def mark(self) -> int:
-        with self.lock:
-            return self.seq
-
-    def since(self, mark: int, instance: str | None = "*") -> list[tuple]:
-        """(instance, status, category, message) logged after the mark, by one instance
-        or ("*") by all."""
-        with self.lock:
-            tail = [e[1:] for e in self.entries if e[0] > mark]
-        return tail if instance == "*" else [e for e in tail if e[0] == instance]
-
-    def messages(self, mark: int, instances: Iterable[str], min_status: int = WARNING) -> list[str]:
-        """'[Status] instance: message' of `instances` since the mark, Warning or worse."""
-        names = set(instances)
-        return [
-            f"[{status_name(s)}] {inst}: {msg}"
-            for inst, s, _, msg in self.since(mark)
-            if inst in names and s >= min_status
-        ]
-
-
-LOGBOOK = Logbook()
-
-
-# ---- the FMU archive and its model description -------------------------------------------
-
-
-class Model:
-    """An FMU archive and its model description.
-
-    path: the .fmu (extracted into a temporary folder, removed by cleanup()); or unzipdir:
-    an already extracted FMU (left in place).  extract=False reads only the model
-    description (no instances can be made)."""
-
-    def __init__(self, path=None, unzipdir=None, extract_archive: bool = True):
-        self.path = Path(path) if path else None
-        self._own_dir = unzipdir is None and extract_archive
-        if unzipdir is not None:
-            self.unzipdir = Path(unzipdir)
-        elif extract_archive:
-            self.unzipdir = Path(extract(str(self.path)))
-        else:
-            self.unzipdir = None
-        self.md = read_model_description(str(self.unzipdir or self.path))
-        self.guid = self.md.guid
-        self.vars = {v.name: v for v in self.md.modelVariables}
-        exp = self.md.defaultExperiment
-        self.default_tolerance = float(exp.tolerance) if exp and exp.tolerance else None
-
-    @property
-    def identifier(self) -> str:
-        """The Co-Simulation model identifier."""
-        return self.identifier_of(CO_SIMULATION)
-
-    def identifier_of(self, interface: str) -> str:
-        kind = self.md.coSimulation if interface == CO_SIMULATION else self.md.modelExchange
-        if kind is None:
-            raise ValueError(f"{self.md.modelName} does not offer {interface}")
-        return kind.modelIdentifier
-
-    def vr(self, name: str) -> int:
-        return self.vars[name].valueReference
-
-    def type(self, name: str) -> str:
-        """Real, Integer (also for an Enumeration), Boolean or String."""
-        t = self.vars[name].type
-        return "Integer" if t == "Enumeration" else t
-
-    def unit(self, name: str) -> str | None:
-        v = self.vars[name]
-        return v.unit or getattr(v.declaredType, "unit", None)
-
-    def start(self, name: str):
-        """The start value as a number (None where the variable has none)."""
-        v = self.vars[name]
-        if v.start is None:
-            return None
-        if v.type == "Real":
-            return float(v.start)
-        if v.type in ("Integer", "Enumeration"):
-            return int(v.start)
-        if v.type == "Boolean":
-            return 1 if str(v.start).lower() in ("true", "1") else 0
-        return v.start
-
-    def names(self, causality: str) -> list[str]:
-        """The variables of one causality (parameter, input, output, ...), in XML order."""
-        return [v.name for v in self.md.modelVariables if v.causality == causality]
-
-    @property
-    def state_names(self) -> list[str]:
-        """The continuous states, in the order of <Derivatives>."""
-        return [u.variable.derivative.name for u in self.md.derivatives]
-
-    @property
-    def derivative_names(self) -> list[str]:
-        return [u.variable.name for u in self.md.derivatives]
-
-    def unknown_vr(self, type_: str) -> int:
-        """A value reference that no variable of this type has."""
-        used = [v.valueReference for v in self.md.modelVariables if self.type(v.name) == type_]
-        return (max(used) + 1000) if used else 1000
-
-    def instance(self, **kw) -> Instance:
-        return Instance(self, **kw)
-
-    def cleanup(self):
-        if self._own_dir:
-            shutil.rmtree(self.unzipdir, ignore_errors=True)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.cleanup()
-
-
-# ---- one instance ------------------------------------------------------------------------
+if TYPE_CHECKING:
+    from pendulum_fmu.fmu.model import Model
 
 _counter = 0
 _counter_lock = threading.Lock()
@@ -270,13 +81,6 @@ class Instance:
     def raw(self, fname: str, *args) -> int:
         """Call an FMI function of this interface directly; returns its status."""
         return self.fmu._functions[fname](*args)
-
-    def other_raw(self, fname: str, argtypes: Sequence, *args) -> int:
-        """Call a function of the other interface (fmpy loads only its own) on this
-        instance: the binary exports both."""
-        f = getattr(self.fmu.dll, fname)
-        f.argtypes, f.restype = [c_void_p, *argtypes], c_int
-        return f(self.c, *args)
 
     def call(self, fname: str, *args) -> int:
         """raw(), raising FMICallException on a status worse than Warning."""
@@ -337,6 +141,23 @@ class Instance:
         self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
         self.time = t + h
 
+    def reset(self):
+        """fmi2Reset: back to the state after instantiation, instantiated."""
+        self.fmu.reset()
+
+    def terminate(self):
+        """fmi2Terminate (the state must allow it: initialized, no fmi2Error since)."""
+        return self.fmu.terminate()
+
+    # ---- status of a step that ended early -------------------------------------------
+    def last_successful_time(self) -> float:
+        """fmi2GetRealStatus(fmi2LastSuccessfulTime) (s)."""
+        return self.fmu.getRealStatus(fmi2LastSuccessfulTime)
+
+    def terminated(self) -> bool:
+        """fmi2GetBooleanStatus(fmi2Terminated): the FMU asks to end the simulation."""
+        return self.fmu.getBooleanStatus(fmi2Terminated)
+
     # ---- values by name ---------------------------------------------------------------
     def _arrays(self, names: tuple):
         hit = self._arrays_cache.get(names)
@@ -368,12 +189,6 @@ class Instance:
         """Each variable in its own fmi2Set* call, in the order given."""
         for name, value in values.items():
             self.set_many((name,), (value,))
-
-    def set_status(self, name: str, value) -> int:
-        """fmi2Set* of one variable; returns the status instead of raising."""
-        t, vrs, vals = self._arrays((name,))
-        vals[0] = float(value) if t == "Real" else int(value)
-        return self.raw("fmi2Set" + t, self.c, vrs, 1, vals)
 
     def states(self) -> list[float]:
         return self.get(*self.model.state_names)
@@ -461,18 +276,18 @@ class Instance:
         self.call("fmi2GetContinuousStates", x, n)
         return np.array(x[:])
 
+    def enter_event_mode(self):
+        self.fmu.enterEventMode()
+
+    def enter_continuous_time_mode(self):
+        self.fmu.enterContinuousTimeMode()
+
     def event_iteration(self):
         """fmi2NewDiscreteStates until no new discrete states; returns the last flags."""
         while True:
             flags = self.fmu.newDiscreteStates()
             if not flags[0]:
                 return flags
-
-    def completed_step(self) -> tuple[int, int]:
-        """fmi2CompletedIntegratorStep: (enterEventMode, terminateSimulation)."""
-        enter, term = c_int(7), c_int(7)
-        self.call("fmi2CompletedIntegratorStep", 1, byref(enter), byref(term))
-        return enter.value, term.value
 
     # ---- FMU state ------------------------------------------------------------------------
     def get_state(self, state=None):
