@@ -43,22 +43,23 @@ declared type and checked against its declared bounds; every value is then offer
 FMUs themselves before a master gets it (pendulum_fmu.admission: libcosim would abort the
 process on a refusal).
 
-Modules: masters (the four runs; from Python: run_own, run_libcosim, run_ssp, run_container take
-an Experiment and return master.Result, settling(res) the figures), figure (the figure), cli
-(the command).
+Modules, one job each: experiment (Experiment, what every master runs), own, libcosim, ssp,
+container (the four masters; from Python: run_own, run_libcosim, run_ssp, run_container take an
+Experiment and return master.Result), masters (the four by name: MASTERS, RUNNERS),
+container_build (build_container, ClosedLoopContainer.fmu), noise (libcosim's known noise,
+hidden), settling (settling(res), the figures), monolithic (the reference), figure (the
+figure), cli (the command).
 """
 
-from pendulum_fmu.closed_loop.masters import (
-    MASTERS,
-    RUNNERS,
-    Experiment,
-    build_container,
-    run_container,
-    run_libcosim,
-    run_own,
-    run_ssp,
-    settling,
-)
+from pendulum_fmu.closed_loop.container import run_container
+from pendulum_fmu.closed_loop.container_build import build_container
+from pendulum_fmu.closed_loop.experiment import Experiment
+from pendulum_fmu.closed_loop.libcosim import run_libcosim
+from pendulum_fmu.closed_loop.masters import MASTERS, RUNNERS
+from pendulum_fmu.closed_loop.monolithic import monolithic
+from pendulum_fmu.closed_loop.own import run_own
+from pendulum_fmu.closed_loop.settling import settling
+from pendulum_fmu.closed_loop.ssp import run_ssp
 from pendulum_fmu.master import Result
 
 __all__ = [
@@ -67,6 +68,7 @@ __all__ = [
     "Experiment",
     "Result",
     "build_container",
+    "monolithic",
     "run_container",
     "run_libcosim",
     "run_own",

@@ -87,7 +87,7 @@ def _given(a) -> str:
 
 def check(a, masters):
     """Every check of the command line; returns (pendulum's, controller's) parameters."""
-    from pendulum_fmu.closed_loop.masters import SSP_STEP
+    from pendulum_fmu.closed_loop.ssp import SSP_STEP
 
     if a.t_end < a.h:
         raise argtypes.UsageError("--t-end", a.t_end, f"a run length >= --h = {a.h:g} s")
@@ -118,15 +118,12 @@ def check(a, masters):
 
 
 def command(a) -> int:
+    from pendulum_fmu.closed_loop.experiment import Experiment
     from pendulum_fmu.closed_loop.figure import plot
-    from pendulum_fmu.closed_loop.masters import (
-        MASTERS,
-        NOISE_NOTE,
-        RUNNERS,
-        Experiment,
-        monolithic,
-        settling,
-    )
+    from pendulum_fmu.closed_loop.masters import MASTERS, RUNNERS
+    from pendulum_fmu.closed_loop.monolithic import monolithic
+    from pendulum_fmu.closed_loop.noise import NOISE_NOTE
+    from pendulum_fmu.closed_loop.settling import settling
 
     masters = MASTERS if a.master == "all" else (a.master,)
     needed = [paths.pendulum_fmu(), paths.controller_fmu()]
