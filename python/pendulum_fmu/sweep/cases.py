@@ -212,19 +212,22 @@ def random_cases(ranges: dict, n: int, seed: int = 0, fixed: dict | None = None)
 
 
 @dataclass(frozen=True)
-class Study:
+class NamedStudy:
+    """A study run by name (`sweep roa`, `sweep robustness`): the grid of two inputs and what
+    every run of it sets; `sweep run` describes its own cases instead."""
+
     axes: dict  # the grid's two axes and their default ranges
     fixed: dict  # the inputs every run of the study has
     help: str
 
 
 STUDIES = {
-    "roa": Study(
+    "roa": NamedStudy(
         {"phi0": (-1.0, 1.0), "omega0": (-5.0, 5.0)},
         {"r": 0.0, "r_time": 0.0, "Fmax": 20.0, "phiMax": 1.2},
         "region of attraction of the LQR loop over phi0 x omega0",
     ),
-    "robustness": Study(
+    "robustness": NamedStudy(
         {"m": (0.05, 0.8), "l": (0.1, 0.6)},
         {"phi0": 0.0, "r": 0.2, "r_time": 0.5, "phiMax": 1.2},
         "settling time and peak force of the LQR loop over m x l",
