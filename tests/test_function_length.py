@@ -1,0 +1,83 @@
+"""No Python function over 80 lines (the developers' guide), in python/ and tests/: every
+function and method of the tracked .py files, counted from its `def` line to its last line
+(nested functions count in their enclosing function too), parsed with `ast`.
+
+PENDING names the functions over the limit in files whose split is another change's job; each
+shows as an expected failure until it is split, and then as XPASS: remove it from the list.
+"""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import textwrap
+
+import pytest
+
+from pendulum_fmu import paths
+
+LIMIT = 80
+ROOTS = ("python/", "tests/")
+#: (file, function) over the limit, to be split in their own change
+PENDING = {
+    ("python/pendulum_fmu/sweep/cli.py", "configure"),
+    ("python/pendulum_fmu/sweep/cluster.py", "run_sweep"),
+    ("python/pendulum_fmu/sweep/execute.py", "execute"),
+    ("tests/test_compliance.py", "archive_problems"),
+    ("tests/test_interface.py", "test_model_description_contract"),
+    ("tests/test_sweep_cluster.py", "test_sweep_survives_lost_and_added_workers"),
+}
+
+
+def python_files() -> list[str]:
+    tracked = subprocess.run(
+        ["git", "ls-files", "--cached", "--others", "--exclude-standard", *ROOTS],
+        cwd=paths.REPO,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.split()
+    return [f for f in tracked if f.endswith(".py") and (paths.REPO / f).is_file()]
+
+
+def long_functions(source: str, limit: int = LIMIT) -> dict[str, int]:
+    """{function name: its length in lines} of the functions of `source` over `limit`."""
+    out = {}
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            length = node.end_lineno - node.lineno + 1
+            if length > limit:
+                out[node.name] = length
+    return out
+
+
+def over_limit() -> dict[tuple[str, str], int]:
+    return {
+        (f, name): n
+        for f in python_files()
+        for name, n in long_functions((paths.REPO / f).read_text()).items()
+    }
+
+
+def test_the_count_sees_a_long_function():
+    """The check itself: 81 lines are found, 80 are not, a method and a nested function too."""
+    body = "".join(f"    x{i} = {i}\n" for i in range(79))
+    assert long_functions(f"def f():\n{body}    return 0\n") == {"f": 81}
+    assert long_functions(f"def f():\n{body}") == {}
+    nested = "class C:\n    def m(self):\n        def g():\n" + textwrap.indent(body, "        ")
+    assert set(long_functions(nested + "            return 0\n")) == {"m", "g"}
+
+
+def test_no_function_is_over_80_lines():
+    files = python_files()
+    assert "python/pendulum_fmu/master.py" in files and "tests/test_docs.py" in files
+    long = {k: n for k, n in over_limit().items() if k not in PENDING}
+    assert not long, "functions over 80 lines: " + ", ".join(
+        f"{f}::{name} ({n} lines)" for (f, name), n in sorted(long.items())
+    )
+
+
+@pytest.mark.xfail(reason="functions over 80 lines in files another change splits")
+def test_pending_functions_are_split():
+    still = {k: n for k, n in over_limit().items() if k in PENDING}
+    assert not still, f"still over 80 lines: {still}"
