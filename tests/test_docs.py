@@ -1,8 +1,15 @@
 """The documentation is tested: every ```python and ```sh block of README.md and docs/*.md runs
 from the repository root against the FMUs the build made, unless the line before it says
-`<!-- not run: REASON -->`; a block states its result by asserting it, by a check in the block
-(`test -s FILE`, `grep -q`), or by `<!-- expect: TEXT -->` lines before it (its output must
-contain each TEXT).  The other tests check what the pages name: every repository path in
+`<!-- not run: REASON -->`.  A block that runs must state its result, not only exit 0
+(test_every_run_block_states_its_result): by asserting it (python), by a check in the block
+(sh: `test -s FILE`, `grep -q TEXT`; `test $? = N` checks only a status), or by
+`<!-- expect: TEXT -->` lines before it (its output must contain each TEXT).  An expected
+figure is not the code's own earlier output (test_every_expected_figure_is_independent): a
+TEXT with a number in it is a reference number of docs/model.md (the tutorial's, and an
+independent integration's), or one of INDEPENDENT, whose TEXT this file computes by another
+path (scipy's integration of the equations, pendulum_fmu.reference, not the FMUs).
+
+The other tests check what the pages name: every repository path in
 backticks exists, every relative link and anchor resolves, every log category is one the
 runtime declares, and the README is a front door (at most 150 lines, the quick start within
 the first 80, the two commands its first code block).
@@ -13,6 +20,8 @@ block of its page wrote (results/...).
 
 from __future__ import annotations
 
+import ast
+import math
 import os
 import re
 import subprocess
@@ -20,9 +29,12 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from pendulum_fmu import paths
+from pendulum_fmu import reference as R
+from pendulum_fmu.angles import phi_of
 
 REPO = paths.REPO
 PAGES = [REPO / "README.md", *sorted((REPO / "docs").glob("*.md"))]
@@ -107,6 +119,127 @@ def test_block_runs(block, fmu_file):
     assert r.returncode == 0, f"{block.id} failed ({r.returncode}):\n{block.code}\n{out[-4000:]}"
     for text in block.expect:
         assert text in out, f"{block.id}: the output lacks {text!r}:\n{out[-4000:]}"
+
+
+# --- a block states its result, and the result is independent ------------------------------
+
+#: an sh command whose exit status checks a result (`test $? = 1` only checks the status of
+#: the command before it, which is no result)
+SH_CHECK = re.compile(
+    r"(?:^|[;&|(]|\bthen|\bdo)\s*"
+    r"(?:test\s+(?!\$\?)|\[\s+(?!\$\?)|grep\s+(?:-\w+\s+)*-\w*q|cmp\s|diff\s)",
+    re.M,
+)
+
+
+def result_stated(b: Block) -> str | None:
+    """How a block states its result: expect markers, an assert (python), a check (sh); None
+    when it only exits 0."""
+    if b.expect:
+        return "expect"
+    if b.lang == "python":
+        asserts = any(isinstance(n, ast.Assert) for n in ast.walk(ast.parse(b.code)))
+        return "assert" if asserts else None
+    return "check" if SH_CHECK.search(b.code) else None
+
+
+TO_RUN = [b for b in RUNNABLE if b.not_run is None]
+
+
+@pytest.mark.parametrize("block", TO_RUN, ids=lambda b: b.id)
+def test_every_run_block_states_its_result(block):
+    assert result_stated(block), (
+        f"{block.id}: the block states no result, exit 0 is all it has to do: assert the result "
+        "(python), check it (sh: test -s FILE, grep -q TEXT), or name it in "
+        "<!-- expect: TEXT --> lines before the block"
+    )
+
+
+def reference_numbers() -> str:
+    """docs/model.md (the tutorial's numbers and an independent integration's), with its
+    superscripts written as the commands print them (s^2)."""
+    return (REPO / "docs" / "model.md").read_text().replace("²", "^2").replace("³", "^3")
+
+
+def closed_loop_reference(
+    phi0=0.1, omega0=0.0, h=1e-3, t_end=10.0, Fmax=0.0, phi_max=math.inf, r_time=1.0, r=0.2
+):
+    """The closed loop (the CTMS LQR law held over each communication step h, clipped to
+    Fmax > 0, the r step to r at r_time) integrated by scipy (DOP853, rtol 1e-10) on the
+    equations of docs/model.md (pendulum_fmu.reference), not by the FMUs, from phi0 = theta0 -
+    pi and omega0 at rest.  Returns (fell, state): fell when |phi| passed phi_max at a
+    communication point; state (x, v, theta, omega) where the run ended."""
+    from scipy.integrate import ode
+
+    loop = R.Loop(theta0=math.pi + phi0, Fmax=Fmax, r_step_time=r_time, r_step=r)
+    F = [0.0]
+
+    def rhs(t, y):
+        xdd, thdd = R.accelerations(*y, F[0], loop.p)
+        return (y[1], xdd, y[3], thdd)
+
+    solver = ode(rhs).set_integrator("dop853", rtol=1e-10, atol=1e-10, nsteps=100_000)
+    y = np.array([0.0, 0.0, math.pi + phi0, omega0])
+    for k in range(int(round(t_end / h))):
+        F[0] = loop.law(y, loop.r(k * h))
+        solver.set_initial_value(y, k * h)
+        y = solver.integrate((k + 1) * h)
+        if abs(phi_of(y[2])) > phi_max:
+            return True, y
+    return False, y
+
+
+def closed_loop_x10() -> str:
+    """The closed loop's cart position at 10 s (the experiment of docs/cosimulation.md)."""
+    _, y = closed_loop_reference()
+    return f"x(10) = {y[0]:.6f} m"
+
+
+def roa_caught() -> str:
+    """`sweep roa --n 6`: a 6 x 6 grid of phi0 in [-1, 1] rad and omega0 in [-5, 5] rad/s,
+    h = 5 ms, 5 s, r = 0, Fmax = 20 N; fell past phiMax = 1.2 rad; caught: |phi| < 0.05 rad
+    and |x| < 0.05 m at the end (pendulum_fmu.sweep.cases: the study and the closed mode)."""
+    caught, n = 0, 6
+    for phi0 in np.linspace(-1.0, 1.0, n):
+        for omega0 in np.linspace(-5.0, 5.0, n):
+            fell, y = closed_loop_reference(
+                phi0, omega0, h=5e-3, t_end=5.0, Fmax=20.0, phi_max=1.2, r_time=0.0, r=0.0
+            )
+            caught += not fell and abs(phi_of(y[2])) < 0.05 and abs(y[0]) < 0.05
+    return f"caught {caught} of {n * n} starts"
+
+
+def falls_with_fmax_1() -> str:
+    """`closed-loop --fmax 1 --phi-max 0.5`: the force bound lets the pendulum fall."""
+    fell, _ = closed_loop_reference(Fmax=1.0, phi_max=0.5)
+    return "the pendulum fell past its bound: |phi| reached phiMax = 0.5 rad" if fell else "-"
+
+
+#: expected texts with a figure that docs/model.md does not give, each computed by another
+#: path than the code that prints it
+INDEPENDENT = {
+    "x(10) = 0.200000 m": closed_loop_x10,
+    "caught 12 of 36 starts": roa_caught,
+    "the pendulum fell past its bound: |phi| reached phiMax = 0.5 rad": falls_with_fmax_1,
+}
+
+
+def test_every_expected_figure_is_independent():
+    ref = reference_numbers()
+    expected = [(b.id, t) for b in RUNNABLE for t in b.expect]
+    own = [
+        f"{where}: {t!r}"
+        for where, t in expected
+        if re.search(r"\d", t) and t not in ref and t not in INDEPENDENT
+    ]
+    assert not own, f"expected figures neither in docs/model.md nor computed here: {own}"
+    unused = set(INDEPENDENT) - {t for _, t in expected}
+    assert not unused, f"INDEPENDENT texts no page expects: {unused}"
+
+
+@pytest.mark.parametrize("text", sorted(INDEPENDENT))
+def test_independent_figure_holds(text):
+    assert INDEPENDENT[text]() == text
 
 
 def test_every_block_is_python_sh_or_text():
