@@ -6,11 +6,10 @@ offers what programs need and no more."""
 from __future__ import annotations
 
 from collections.abc import Sequence
-from ctypes import byref, c_double, c_int, c_uint, c_void_p
+from ctypes import byref, c_int, c_uint, c_void_p
 
 from pendulum_fmu.fmu import Instance, Model
-
-_CTYPE = {"Real": c_double, "Integer": c_int, "Boolean": c_int}
+from pendulum_fmu.fmu.instance import CTYPES
 
 
 def unknown_vr(model: Model, type_: str) -> int:
@@ -30,7 +29,7 @@ def other_raw(s: Instance, fname: str, argtypes: Sequence, *args) -> int:
 def set_status(s: Instance, name: str, value) -> int:
     """fmi2Set* of one variable; returns the status instead of raising."""
     t = s.model.type(name)
-    vals = (_CTYPE[t] * 1)(float(value) if t == "Real" else int(value))
+    vals = (CTYPES[t] * 1)(float(value) if t == "Real" else int(value))
     return s.raw("fmi2Set" + t, s.c, (c_uint * 1)(s.model.vr(name)), 1, vals)
 
 

@@ -36,7 +36,8 @@ def unique_name(prefix: str = "ip") -> str:
         return f"{prefix}{os.getpid()}_{_counter}"
 
 
-_CTYPE = {"Real": c_double, "Integer": c_int, "Boolean": c_int}
+#: the ctypes type of each FMI 2.0 variable type
+CTYPES = {"Real": c_double, "Integer": c_int, "Boolean": c_int}
 
 
 class Instance:
@@ -167,7 +168,7 @@ class Instance:
                 raise ValueError(f"variables of mixed types in one call: {names}")
             t = types.pop()
             vrs = (c_uint * len(names))(*[self.model.vr(n) for n in names])
-            hit = (t, vrs, (_CTYPE[t] * len(names))())
+            hit = (t, vrs, (CTYPES[t] * len(names))())
             self._arrays_cache[names] = hit
         return hit
 
