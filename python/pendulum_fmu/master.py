@@ -126,11 +126,7 @@ def run(
         raise ValueError(f"coupling {coupling!r}")
     if lagged and coupling != "jacobi":
         raise ValueError("lagged is a variant of jacobi")
-    reuse = instances is not None
-    pend, ctrl = instances if reuse else _fresh_instances(pendulum_fmu, controller_fmu)
     loop = _Loop(
-        pend,
-        ctrl,
         h=h,
         t_end=t_end,
         coupling=coupling,
@@ -142,6 +138,8 @@ def run(
         guard=guard,
         progress=progress,
     )
+    reuse = instances is not None
+    loop.pend, loop.ctrl = instances if reuse else _fresh_instances(pendulum_fmu, controller_fmu)
     res = {}
     try:
         loop.start(reuse, tolerance, theta0, pendulum_params or {}, controller_params or {})
@@ -177,8 +175,6 @@ class _Loop:
 
     def __init__(
         self,
-        pend,
-        ctrl,
         *,
         h,
         t_end,
@@ -191,7 +187,7 @@ class _Loop:
         guard,
         progress,
     ):
-        self.pend, self.ctrl = pend, ctrl
+        self.pend = self.ctrl = None  # the two Instances, set before start()
         self.h, self.t_end = h, t_end
         self.coupling, self.derivatives, self.lagged = coupling, derivatives, lagged
         self.init_propagation = init_propagation
