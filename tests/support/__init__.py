@@ -1,5 +1,6 @@
-"""Support of the acceptance tests (tests/): raw calls through fmpy on ctypes arrays, and
-cases that run each in a process of their own (a crash is then a failure of that case only).
+"""Support of the acceptance tests (tests/): raw calls through fmpy on ctypes arrays, the
+calls that only tests make on a pendulum_fmu Instance (support.probes), and cases that run
+each in a process of their own (a crash is then a failure of that case only).
 
 A test-only package: not installed with pendulum_fmu. pytest finds it through
 `pythonpath = tests` in pytest.ini; a case's process finds it through case_env().
