@@ -144,108 +144,141 @@ def _extra_ids(extra: bytes) -> list[int]:
     return ids
 
 
+def _end_record_problems(data: bytes, e: int) -> list[str]:
+    """The end records at offset `e`: not split or spanned, no Zip64."""
+    problems = []
+    disk, cd_disk, n_here, n_total = struct.unpack_from("<HHHH", data, e + 4)
+    if disk or cd_disk or n_here != n_total:
+        problems.append(f"split/spanned archive (disk {disk}, central directory disk {cd_disk})")
+    if data.rfind(EOCD64_LOCATOR, 0, e) >= 0 or data.rfind(EOCD64, 0, e) >= 0:
+        problems.append("Zip64 end of central directory record/locator")
+    return problems
+
+
+def _readable_problems(z: zipfile.ZipFile) -> list[str]:
+    """Every entry reads back with its CRC; no name twice."""
+    problems = []
+    try:
+        crc = z.testzip()
+    except (RuntimeError, NotImplementedError, zipfile.BadZipFile) as ex:  # e.g. encrypted
+        crc = f"({ex})"
+    if crc is not None:
+        problems.append(f"cannot read {crc}")
+    names = [i.orig_filename for i in z.infolist()]
+    if len(set(names)) != len(names):
+        problems.append("duplicate entries")
+    return problems
+
+
+def _central_entry_problems(i: zipfile.ZipInfo) -> list[str]:
+    """The central directory record of one entry: method, flags, version, no Zip64, no
+    links, a relative path with forward slashes."""
+    n = i.orig_filename
+    problems = []
+
+    def bad(msg):
+        problems.append(f"{n}: {msg}")
+
+    if i.compress_type not in (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED):
+        bad(f"compression method {i.compress_type} (only 0 store, 8 deflate)")
+    if i.flag_bits & 0x0001 or i.flag_bits & 0x0040 or i.flag_bits & 0x2000:
+        bad(f"encrypted (general purpose flags {i.flag_bits:#06x})")
+    if i.flag_bits & 0x0008 and i.compress_type != zipfile.ZIP_DEFLATED:
+        bad("general purpose bit 3 without deflate")
+    if i.extract_version > 20:
+        bad(f"version needed to extract {i.extract_version / 10} > 2.0")
+    if 0x0001 in _extra_ids(i.extra):
+        bad("Zip64 extra field (0x0001) in the central directory")
+    if max(i.file_size, i.compress_size, i.header_offset) >= 0xFFFFFFFF:
+        bad("sizes or offset need Zip64")
+    if i.volume:
+        bad(f"on disk {i.volume}")
+    mode = i.external_attr >> 16
+    if i.create_system == 3 and stat.S_ISLNK(mode):
+        bad("symbolic link")
+    if i.external_attr & 0x400:  # FILE_ATTRIBUTE_REPARSE_POINT (Windows links)
+        bad("reparse point (link)")
+    if "\\" in n:
+        bad("backslash in the path")
+    if n.startswith("/") or re.match(r"^[A-Za-z]:", n) or ".." in n.split("/"):
+        bad("not a relative path inside the archive")
+    return problems
+
+
+def _local_header_problems(data: bytes, i: zipfile.ZipInfo) -> list[str]:
+    """The local header of one entry says what its central directory record says."""
+    n = i.orig_filename
+    o = i.header_offset
+    if data[o : o + 4] != LOCAL:
+        return [f"{n}: no local file header at {o}"]
+    problems = []
+    need, flags, method = struct.unpack_from("<HHH", data, o + 4)
+    name_len, extra_len = struct.unpack_from("<HH", data, o + 26)
+    local_extra = data[o + 30 + name_len : o + 30 + name_len + extra_len]
+    if (need & 0xFF) > 20:
+        problems.append(f"{n}: local header: version needed {need / 10}")
+    if flags & 0x0041:
+        problems.append(f"{n}: local header: encrypted")
+    if method != i.compress_type:
+        problems.append(f"{n}: local header: method {method} != central {i.compress_type}")
+    if 0x0001 in _extra_ids(local_extra):
+        problems.append(f"{n}: local header: Zip64 extra field (0x0001)")
+    return problems
+
+
+def _fmu_content_problems(data: bytes, names: list[str], root_quirks) -> list[str]:
+    """An FMU's root: modelDescription.xml, only what FMI 2.0 names, and a binary or the
+    sources for each interface's model identifier."""
+    if "modelDescription.xml" not in names:
+        return ["no modelDescription.xml at the root"]
+    problems = []
+    stray = {n.split("/")[0] for n in names} - FMU_ROOT - set(root_quirks)
+    if stray:
+        problems.append(f"entries at the root that FMI 2.0 does not name: {sorted(stray)}")
+    try:
+        md = read_model_description(io.BytesIO(data), validate=False)
+        ifaces = (md.coSimulation, md.modelExchange)
+    except Exception as ex:
+        problems.append(f"unreadable modelDescription.xml ({ex})")
+        ifaces = ()
+    for iface in ifaces:
+        if iface is None:
+            continue
+        libs = [
+            n
+            for n in names
+            if re.fullmatch(
+                rf"binaries/[^/]+/{re.escape(iface.modelIdentifier)}\.(so|dll|dylib)", n
+            )
+        ]
+        if not libs and not any(n.startswith("sources/") for n in names):
+            problems.append(f"no binary or sources for {iface.modelIdentifier}")
+    return problems
+
+
 def archive_problems(data: bytes, kind: str, where: str = "", root_quirks=frozenset()) -> list[str]:
     """The FMI 2.0 (2.3) archive rules broken by the ZIP `data` (kind "fmu" or "ssp"); the
     FMUs inside an SSP are checked too."""
-    problems: list[str] = []
     where = where or kind
-
-    def bad(msg):
-        problems.append(f"{where}: {msg}")
-
-    # End records: not split or spanned, no Zip64.
     e = data.rfind(EOCD)
     if e < 0:
         return [f"{where}: no end of central directory record"]
-    disk, cd_disk, n_here, n_total = struct.unpack_from("<HHHH", data, e + 4)
-    if disk or cd_disk or n_here != n_total:
-        bad(f"split/spanned archive (disk {disk}, central directory disk {cd_disk})")
-    if data.rfind(EOCD64_LOCATOR, 0, e) >= 0 or data.rfind(EOCD64, 0, e) >= 0:
-        bad("Zip64 end of central directory record/locator")
+    problems = [f"{where}: {msg}" for msg in _end_record_problems(data, e)]
     try:
         z = zipfile.ZipFile(io.BytesIO(data))
     except zipfile.BadZipFile as ex:
         return problems + [f"{where}: not a ZIP archive ({ex})"]
     with z:
-        try:
-            crc = z.testzip()
-        except (RuntimeError, NotImplementedError, zipfile.BadZipFile) as ex:  # e.g. encrypted
-            crc = f"({ex})"
-        if crc is not None:
-            bad(f"cannot read {crc}")
-        names = [i.orig_filename for i in z.infolist()]
-        if len(set(names)) != len(names):
-            bad("duplicate entries")
+        found = _readable_problems(z)
         for i in z.infolist():
-            n = i.orig_filename
-            if i.compress_type not in (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED):
-                bad(f"{n}: compression method {i.compress_type} (only 0 store, 8 deflate)")
-            if i.flag_bits & 0x0001 or i.flag_bits & 0x0040 or i.flag_bits & 0x2000:
-                bad(f"{n}: encrypted (general purpose flags {i.flag_bits:#06x})")
-            if i.flag_bits & 0x0008 and i.compress_type != zipfile.ZIP_DEFLATED:
-                bad(f"{n}: general purpose bit 3 without deflate")
-            if i.extract_version > 20:
-                bad(f"{n}: version needed to extract {i.extract_version / 10} > 2.0")
-            if 0x0001 in _extra_ids(i.extra):
-                bad(f"{n}: Zip64 extra field (0x0001) in the central directory")
-            if max(i.file_size, i.compress_size, i.header_offset) >= 0xFFFFFFFF:
-                bad(f"{n}: sizes or offset need Zip64")
-            if i.volume:
-                bad(f"{n}: on disk {i.volume}")
-            mode = i.external_attr >> 16
-            if i.create_system == 3 and stat.S_ISLNK(mode):
-                bad(f"{n}: symbolic link")
-            if i.external_attr & 0x400:  # FILE_ATTRIBUTE_REPARSE_POINT (Windows links)
-                bad(f"{n}: reparse point (link)")
-            if "\\" in n:
-                bad(f"{n}: backslash in the path")
-            if n.startswith("/") or re.match(r"^[A-Za-z]:", n) or ".." in n.split("/"):
-                bad(f"{n}: not a relative path inside the archive")
-            # The local header says the same.
-            o = i.header_offset
-            if data[o : o + 4] != LOCAL:
-                bad(f"{n}: no local file header at {o}")
-                continue
-            need, flags, method = struct.unpack_from("<HHH", data, o + 4)
-            name_len, extra_len = struct.unpack_from("<HH", data, o + 26)
-            local_extra = data[o + 30 + name_len : o + 30 + name_len + extra_len]
-            if (need & 0xFF) > 20:
-                bad(f"{n}: local header: version needed {need / 10}")
-            if flags & 0x0041:
-                bad(f"{n}: local header: encrypted")
-            if method != i.compress_type:
-                bad(f"{n}: local header: method {method} != central {i.compress_type}")
-            if 0x0001 in _extra_ids(local_extra):
-                bad(f"{n}: local header: Zip64 extra field (0x0001)")
-        roots = {n.split("/")[0] for n in names}
+            found += _central_entry_problems(i) + _local_header_problems(data, i)
+        names = [i.orig_filename for i in z.infolist()]
         if kind == "fmu":
-            if "modelDescription.xml" not in names:
-                bad("no modelDescription.xml at the root")
-            else:
-                stray = roots - FMU_ROOT - set(root_quirks)
-                if stray:
-                    bad(f"entries at the root that FMI 2.0 does not name: {sorted(stray)}")
-                try:
-                    md = read_model_description(io.BytesIO(data), validate=False)
-                    ifaces = (md.coSimulation, md.modelExchange)
-                except Exception as ex:
-                    bad(f"unreadable modelDescription.xml ({ex})")
-                    ifaces = ()
-                for iface in ifaces:
-                    if iface is None:
-                        continue
-                    libs = [
-                        n
-                        for n in names
-                        if re.fullmatch(
-                            rf"binaries/[^/]+/{re.escape(iface.modelIdentifier)}\.(so|dll|dylib)", n
-                        )
-                    ]
-                    if not libs and not any(n.startswith("sources/") for n in names):
-                        bad(f"no binary or sources for {iface.modelIdentifier}")
-        elif kind == "ssp":
-            if "SystemStructure.ssd" not in names:
-                bad("no SystemStructure.ssd at the root")
+            found += _fmu_content_problems(data, names, root_quirks)
+        elif kind == "ssp" and "SystemStructure.ssd" not in names:
+            found.append("no SystemStructure.ssd at the root")
+        problems += [f"{where}: {msg}" for msg in found]
+        if kind == "ssp":
             for n in names:
                 if n.endswith(".fmu"):
                     problems += archive_problems(z.read(n), "fmu", f"{where}:{n}")

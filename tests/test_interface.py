@@ -48,8 +48,8 @@ def test_simulate_fmu_runs_with_defaults(fmu_file):
     assert r["theta"][0] == math.pi and r["x"][0] == 0.0
 
 
-def test_model_description_contract(model):
-    md = model.md
+def _assert_capabilities(md):
+    """FMI 2.0, both interfaces from one binary, their capability flags, the experiment."""
     assert md.fmiVersion == "2.0"
     cs = md.coSimulation
     assert cs.modelIdentifier == "InvertedPendulum"
@@ -68,7 +68,10 @@ def test_model_description_contract(model):
     assert float(ex.startTime) == 0.0 and float(ex.stopTime) == 10.0
     assert float(ex.stepSize) == 0.001
     assert 0 < float(ex.tolerance) <= 1e-8
-    v = model.vars
+
+
+def _assert_variable_kinds(v):
+    """Each variable of model.md with its causality, variability and initial."""
     expect = {  # name: (causality, variability, initial)
         "time": ("independent", "continuous", None),
         "F": ("input", "continuous", None),
@@ -91,7 +94,10 @@ def test_model_description_contract(model):
         assert sv.variability == var, f"{name}: variability {sv.variability}"
         if init is not None:
             assert sv.initial == init, f"{name}: initial {sv.initial}"
-    # start values of model.md
+
+
+def _assert_starts_and_units(v):
+    """The start values of model.md, the solver enumeration and the units."""
     starts = {
         "F": 0.0,
         "x": 0.0,
@@ -123,13 +129,23 @@ def test_model_description_contract(model):
     for name, u in units.items():
         unit = v[name].unit or getattr(v[name].declaredType, "unit", None)
         assert unit == u, f"{name}: unit {unit}"
-    # value references unique per type
+
+
+def _assert_value_references_unique(md):
+    """Value references unique per type (an enumeration shares Integer's)."""
     seen = {}
     for sv in md.modelVariables:
         t = "Integer" if sv.type == "Enumeration" else sv.type
         key = (t, sv.valueReference)
         assert key not in seen, f"{sv.name} and {seen.get(key)} share value reference {key}"
         seen[key] = sv.name
+
+
+def test_model_description_contract(model):
+    _assert_capabilities(model.md)
+    _assert_variable_kinds(model.vars)
+    _assert_starts_and_units(model.vars)
+    _assert_value_references_unique(model.md)
 
 
 # ---- XML and binary agree ------------------------------------------------------

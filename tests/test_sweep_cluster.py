@@ -151,12 +151,8 @@ def _compare_bitwise(rows, plain):
     return n_compared
 
 
-def test_sweep_survives_lost_and_added_workers(processes, tmp_path, figures):
-    problem = paths.missing(paths.pendulum_fmu(), paths.controller_fmu())
-    if problem:
-        pytest.fail(problem, pytrace=False)
-
-    sched_file = tmp_path / "scheduler.json"
+def _start_scheduler(processes, sched_file) -> str:
+    """A `dask scheduler` on a free port of 127.0.0.1; its address."""
     processes.start(
         "scheduler",
         BIN / "dask",
@@ -170,70 +166,69 @@ def test_sweep_survives_lost_and_added_workers(processes, tmp_path, figures):
         sched_file,
     )
     poll("the scheduler file", lambda: sched_file.is_file() and sched_file.stat().st_size, 60)
-    address = json.loads(sched_file.read_text())["address"]
-    for name in ("A", "B"):
-        _worker(processes, name, address)
-    client = Client(address, timeout=60)
-    try:
-        client.wait_for_workers(2, timeout=120)
-        original = _names(client)
-        axes = [f"{k}={lo}:{hi}:{n}" for k, (lo, hi, n) in GRID.items()]
-        n_cases = math.prod(n for _, _, n in GRID.values())
-        out = tmp_path / "out"
-        sweep = processes.start(
-            "sweep",
-            sys.executable,
-            "-m",
-            "pendulum_fmu",
-            "sweep",
-            "run",
-            "--scheduler",
-            address,
-            *(a for ax in axes for a in ("--grid", ax)),
-            *(a for k, v in FIXED.items() for a in ("--set", f"{k}={v}")),
-            "--out",
-            out,
-            "--name",
-            "lost",
-        )
-        csv = out / "lost.csv"
+    return json.loads(sched_file.read_text())["address"]
 
-        def rows_written():
-            if not csv.is_file():
-                return 0
-            return max(0, len(csv.read_text().splitlines()) - 1)
 
-        # mid-sweep: some rows are in, and both workers are inside tasks
-        poll("the first rows", lambda: rows_written() >= n_cases // 10, 180)
-        poll(
-            "both workers inside tasks",
-            lambda: all(client.processing()[original[n]] for n in ("A", "B")),
-            30,
-            every=0.02,
-        )
-        done_before = rows_written()
-        pids = client.run(os.getpid)
-        os.kill(pids[original["B"]], signal.SIGKILL)  # B's worker process: its nanny restarts it
-        os.kill(processes.procs["A"].pid, signal.SIGTERM)  # A's nanny: a graceful close
-        _worker(processes, "C", address)  # a new worker
-        name = S.FMUCache().name
+def _start_sweep(processes, address, out) -> subprocess.Popen:
+    """`pendulum-fmu sweep run` of GRID and FIXED on the scheduler, into out/lost.csv."""
+    axes = [f"{k}={lo}:{hi}:{n}" for k, (lo, hi, n) in GRID.items()]
+    return processes.start(
+        "sweep",
+        sys.executable,
+        "-m",
+        "pendulum_fmu",
+        "sweep",
+        "run",
+        "--scheduler",
+        address,
+        *(a for ax in axes for a in ("--grid", ax)),
+        *(a for k, v in FIXED.items() for a in ("--set", f"{k}={v}")),
+        "--out",
+        out,
+        "--name",
+        "lost",
+    )
 
-        def joined_with_the_cache(worker):
-            address = _names(client).get(worker)
-            if address is None or address in original.values():
-                return False
-            has = client.run(lambda dask_worker: name in dask_worker.plugins, workers=[address])
-            return has.get(address, False)
 
-        poll("worker C with the FMU cache", lambda: joined_with_the_cache("C"), 180, every=0.5)
-        poll("B restarted with the FMU cache", lambda: joined_with_the_cache("B"), 180, every=0.5)
-        rc = sweep.wait(timeout=300)
-        assert rc == 0, processes.log("sweep")[-3000:]
-        assert processes.procs["A"].wait(timeout=60) == 0, processes.log("A")[-3000:]
-        newcomers = set(_names(client).values()) - set(original.values())
-    finally:
-        client.close()
+def _lose_and_add_workers(processes, client, original, address, csv, n_cases, name) -> int:
+    """Mid-sweep, with both workers inside tasks: B's worker process killed (its nanny
+    restarts it), A closed gracefully, C started; waits until C and the restarted B have
+    the FMU cache plugin `name`.  The number of rows written before the kills."""
 
+    def rows_written():
+        if not csv.is_file():
+            return 0
+        return max(0, len(csv.read_text().splitlines()) - 1)
+
+    # mid-sweep: some rows are in, and both workers are inside tasks
+    poll("the first rows", lambda: rows_written() >= n_cases // 10, 180)
+    poll(
+        "both workers inside tasks",
+        lambda: all(client.processing()[original[n]] for n in ("A", "B")),
+        30,
+        every=0.02,
+    )
+    done_before = rows_written()
+    pids = client.run(os.getpid)
+    os.kill(pids[original["B"]], signal.SIGKILL)  # B's worker process: its nanny restarts it
+    os.kill(processes.procs["A"].pid, signal.SIGTERM)  # A's nanny: a graceful close
+    _worker(processes, "C", address)  # a new worker
+
+    def joined_with_the_cache(worker):
+        address = _names(client).get(worker)
+        if address is None or address in original.values():
+            return False
+        has = client.run(lambda dask_worker: name in dask_worker.plugins, workers=[address])
+        return has.get(address, False)
+
+    poll("worker C with the FMU cache", lambda: joined_with_the_cache("C"), 180, every=0.5)
+    poll("B restarted with the FMU cache", lambda: joined_with_the_cache("B"), 180, every=0.5)
+    return done_before
+
+
+def _assert_rows_are_the_plain_loops(csv, n_cases, newcomers) -> set:
+    """Every case once, in order, bitwise the plain loop's, some run by the newcomers; the
+    workers that wrote rows."""
     rows = S.read_csv(csv)
     indices = [int(r["index"]) for r in rows]
     assert indices == list(range(n_cases))  # every case, once, in case order
@@ -247,8 +242,12 @@ def test_sweep_survives_lost_and_added_workers(processes, tmp_path, figures):
     assert {"ok", "diverged"} <= statuses and "failed" not in statuses, statuses
     by = {r["worker"] for r in rows}
     assert by & newcomers, (by, newcomers)  # workers that joined after the kills did runs
-    assert done_before < n_cases
+    return by
 
+
+def _assert_worker_logs(processes, name) -> dict[str, str]:
+    """No crash or failed start in any log; B killed and restarted, A torn down, both with
+    the FMU cache plugin `name`.  The logs."""
     logs = {n: processes.log(n) for n in ("scheduler", "A", "B", "C")}
     for n, text in logs.items():
         bad = BAD_LOG.findall(text)
@@ -256,6 +255,40 @@ def test_sweep_survives_lost_and_added_workers(processes, tmp_path, figures):
     assert "Worker process" in logs["B"] and "was killed by signal 9" in logs["B"]
     assert logs["B"].count(f"Starting Worker plugin {name}") == 2  # B, and B restarted
     assert f"Removing Worker plugin {name}" in logs["A"]  # A's teardown ran
+    return logs
+
+
+def test_sweep_survives_lost_and_added_workers(processes, tmp_path, figures):
+    problem = paths.missing(paths.pendulum_fmu(), paths.controller_fmu())
+    if problem:
+        pytest.fail(problem, pytrace=False)
+
+    address = _start_scheduler(processes, tmp_path / "scheduler.json")
+    for worker in ("A", "B"):
+        _worker(processes, worker, address)
+    n_cases = math.prod(n for _, _, n in GRID.values())
+    out = tmp_path / "out"
+    csv = out / "lost.csv"
+    name = S.FMUCache().name
+    client = Client(address, timeout=60)
+    try:
+        client.wait_for_workers(2, timeout=120)
+        original = _names(client)
+        sweep = _start_sweep(processes, address, out)
+        done_before = _lose_and_add_workers(
+            processes, client, original, address, csv, n_cases, name
+        )
+        rc = sweep.wait(timeout=300)
+        assert rc == 0, processes.log("sweep")[-3000:]
+        assert processes.procs["A"].wait(timeout=60) == 0, processes.log("A")[-3000:]
+        newcomers = set(_names(client).values()) - set(original.values())
+    finally:
+        client.close()
+
+    by = _assert_rows_are_the_plain_loops(csv, n_cases, newcomers)
+    assert done_before < n_cases
+
+    logs = _assert_worker_logs(processes, name)
     in_progress = re.findall(r"torn down with (\d+) run", logs["A"])
     figures("sweep: rows in when the workers were killed", f"{done_before} of {n_cases}")
     figures("sweep: runs in progress at A's teardown", in_progress[0] if in_progress else "0")
