@@ -6,10 +6,10 @@
 //!
 //! - [`pendulum`]: the physics (pure Rust, no FFI, no FMI);
 //! - [`fmu`]: the pendulum's FMU: its variables, bound to the physics;
-//! - `documentation` and `experiment` (with the feature `describe`):
-//!   the FMU's documentation page, its picture, and the reference files of
-//!   the tutorial's experiment, which `src/bin/` prints for build-fmu with
-//!   the model descriptions;
+//! - the FMU's documentation page, its picture and the reference files of
+//!   the tutorial's experiment are not in the library: the example
+//!   `describe-inverted-pendulum` prints them for build-fmu with the model
+//!   descriptions;
 //! - the FMI runtime (crate `fmu-runtime`): for each of FMI 2.0 and FMI 3.0
 //!   the instance's state machine, FMU states, logging and the C boundary,
 //!   and the integrators both share.
@@ -23,10 +23,6 @@
 //! compile-fail tests of `runtime/tests/soundness.rs` show it, each against
 //! the compiler's message.
 
-#[cfg(feature = "describe")]
-pub mod documentation;
-#[cfg(feature = "describe")]
-pub mod experiment;
 pub mod fmu;
 pub mod pendulum;
 

@@ -9,7 +9,7 @@ use std::path::Path;
 pub const TOOL: &str = "fmu-runtime-rs";
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 
-/// The files of a model's reference experiment, as its describe binary
+/// The files of a model's reference experiment, as its describe example
 /// names them (`ref.csv`, `in.csv`, `ref.opt`, `ReadMe.md`), with their
 /// contents.
 pub type ReferenceFiles = Vec<(String, String)>;

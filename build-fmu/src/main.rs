@@ -138,7 +138,7 @@ fn run() -> Result<(), String> {
     Ok(())
 }
 
-/// The model's reference files, as its describe binary lists and prints them.
+/// The model's reference files, as its describe example lists and prints them.
 fn reference_files(
     root: &std::path::Path,
     fmu: &FmuSpec,

@@ -185,27 +185,26 @@ fn macos_link_args(fmu: &FmuSpec, platform: &Platform) -> Vec<String> {
         .collect()
 }
 
-/// Runs the FMU package's `describe` binary (built for this machine) and
+/// Runs the FMU package's describe example (built for this machine) and
 /// returns what it prints, as text.
 pub fn describe(root: &Path, fmu: &FmuSpec, args: &[&str]) -> Result<String, String> {
     String::from_utf8(describe_bytes(root, fmu, args)?)
         .map_err(|e| format!("{}: output is not UTF-8: {e}", fmu.describe))
 }
 
-/// The same, as bytes.
+/// The same, as bytes. In the dev profile: what it prints does not depend on
+/// optimization (Rust does no fast-math: the same bits either way), and it
+/// builds much faster than with the release profile's fat LTO.
 pub fn describe_bytes(root: &Path, fmu: &FmuSpec, args: &[&str]) -> Result<Vec<u8>, String> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let out = Command::new(cargo)
         .current_dir(root)
         .args([
             "run",
-            "--release",
             "--quiet",
             "-p",
             &fmu.package,
-            "--features",
-            "describe",
-            "--bin",
+            "--example",
             &fmu.describe,
             "--",
         ])

@@ -3,14 +3,16 @@
 //!
 //! ```toml
 //! [package.metadata.fmu]
-//! # The package's binary that prints the model description (see fmu-describe);
-//! # the default is describe-<package>.
+//! # The package's example that prints the model description (see
+//! # fmu-describe); the default is describe-<package>.
 //! describe = "describe-vanderpol"
 //! ```
 //!
-//! The package builds a `cdylib` (the FMU's binary) and, with its feature
-//! `describe`, that binary. The `modelIdentifier` is not written here: the
-//! describe binary prints it (`identifier`), from the model's own `ModelInfo`.
+//! The package builds a `cdylib` (the FMU's binary) and that example, which
+//! links what only describing needs (`fmu-describe`, a documentation page's
+//! plotting) as dev-dependencies, so that none of it reaches the FMU's
+//! library. The `modelIdentifier` is not written here: the example prints it
+//! (`identifier`), from the model's own `ModelInfo`.
 
 use std::path::Path;
 
@@ -26,7 +28,7 @@ pub struct FmuSpec {
     pub lib_name: String,
     /// The model's `modelIdentifier`: the archive's and the binary's name.
     pub model_identifier: String,
-    /// The package's binary that prints `identifier` / `xml <date>` /
+    /// The package's example that prints `identifier` / `xml <date>` /
     /// `xml3 <date>` / `html` / `png` / `reference [<name>]`.
     pub describe: String,
 }
@@ -73,11 +75,20 @@ fn spec(package: &Package) -> Result<Option<FmuSpec>, String> {
             .ok_or_else(|| format!("{name}: [package.metadata.fmu] describe is not a string"))?
             .to_owned(),
     };
-    let lib = package
-        .targets
-        .iter()
-        .find(|t| t.kind.contains(&TargetKind::CDyLib))
+    let has = |kind: TargetKind, target: Option<&str>| {
+        package
+            .targets
+            .iter()
+            .find(|t| t.kind.contains(&kind) && target.is_none_or(|n| t.name == n))
+    };
+    let lib = has(TargetKind::CDyLib, None)
         .ok_or_else(|| format!("{name}: an FMU package needs a cdylib (crate-type \"cdylib\")"))?;
+    if has(TargetKind::Example, Some(&describe)).is_none() {
+        return Err(format!(
+            "{name}: an FMU package needs the example {describe:?} (examples/{describe}.rs) \
+             that prints its model description (fmu_describe::run)"
+        ));
+    }
     Ok(Some(FmuSpec {
         package: name.clone(),
         lib_name: lib.name.replace('-', "_"),

@@ -7,8 +7,8 @@
 //!   runtime's defaults: no states, the default solver, no check beyond the
 //!   declared limits).
 //!
-//! Its documentation page is generated from the declarations
-//! (`src/bin/describe-state-feedback.rs`, with the feature `describe`).
+//! Its documentation page is generated from the declarations (the example
+//! `describe-state-feedback` prints it for build-fmu).
 
 pub mod fmu;
 pub mod law;

@@ -8,8 +8,8 @@ use fmu_runtime::solver::{DormandPrince45, Ode, Solver};
 use fmu_runtime::{FmuModel, scalar_variables};
 use plotters::prelude::*;
 
-use crate::fmu::InvertedPendulum;
-use crate::pendulum::{self, Parameters, State};
+use inverted_pendulum::fmu::InvertedPendulum;
+use inverted_pendulum::pendulum::{self, Parameters, State};
 
 /// The tutorial's experiment: 1000 N for 1 ms, 10 s, from upright at rest;
 /// samples `(t, x, theta)` every 10 ms.
