@@ -14,7 +14,8 @@ use fmu_runtime::{FmuModel, Variable};
 
 use crate::pendulum::{self, Parameters, State};
 
-/// The tolerance of `fmi2SetupExperiment` is what a run should achieve; each
+/// The experiment's tolerance (`fmi2SetupExperiment`,
+/// `fmi3EnterInitializationMode`) is what a run should achieve; each
 /// Dormand-Prince step is held to this fraction of it. The pendulum
 /// amplifies local errors strongly: the tutorial's 10 s run passes the
 /// unstable upright position ten times and turns its local errors into a
@@ -126,7 +127,7 @@ const SOLVER_TYPE: EnumerationType = EnumerationType {
         EnumerationItem {
             name: "DormandPrince45",
             value: DORMAND_PRINCE_45,
-            description: "embedded Dormand-Prince 5(4) pair, error-controlled by the tolerance of fmi2SetupExperiment",
+            description: "embedded Dormand-Prince 5(4) pair, error-controlled by the experiment's tolerance",
         },
         EnumerationItem {
             name: "RK4",
@@ -146,7 +147,7 @@ const SOLVER_TYPE: EnumerationType = EnumerationType {
         EnumerationItem {
             name: "Automatic",
             value: AUTOMATIC,
-            description: "DormandPrince45 or DOP853, whichever is cheaper at the tolerance of fmi2SetupExperiment (DOP853 below 1e-11)",
+            description: "DormandPrince45 or DOP853, whichever is cheaper at the experiment's tolerance (DOP853 below 1e-11)",
         },
     ],
 };
@@ -211,14 +212,11 @@ impl FmuModel for InvertedPendulum {
                 .unit("m")
                 .depends_on(&["x"]),
         ),
-        V::real(
+        V::derivative::<X>(
             Sv::real("der(x)", "derivative of x: the cart velocity v")
-                .calculated()
                 .unit("m/s")
                 .derivative_of("x")
                 .depends_on(&["v"]),
-            |s| s.x[XD],
-            None,
         )
         .with_partials(|_, d| d[XD] = 1.0),
         V::state::<XD>(
@@ -227,16 +225,13 @@ impl FmuModel for InvertedPendulum {
                 .unit("m/s")
                 .depends_on(&["v"]),
         ),
-        V::real(
+        V::derivative::<XD>(
             Sv::real("a", "cart acceleration (derivative of v)")
-                .calculated()
                 .unit("m/s2")
                 .derivative_of("v")
                 .depends_on(&["F", "v", "theta", "omega"]),
-            |s| pendulum::dynamics(&s.p, &s.x, s.F).xdd,
-            None,
         )
-        .with_partials(|s, d| jacobian_row(s, 1, d)),
+        .with_partials(|s, d| jacobian_row(s, XD, d)),
         V::state::<THETA>(
             Sv::real("theta", "pendulum angle from the downward vertical (state, unwrapped; pi is upright)")
                 .start(PI)
@@ -244,15 +239,12 @@ impl FmuModel for InvertedPendulum {
                 .display_unit("deg")
                 .depends_on(&["theta"]),
         ),
-        V::real(
+        V::derivative::<THETA>(
             Sv::real("der(theta)", "derivative of theta: the angular velocity omega")
-                .calculated()
                 .unit("rad/s")
                 .display_unit("deg/s")
                 .derivative_of("theta")
                 .depends_on(&["omega"]),
-            |s| s.x[THD],
-            None,
         )
         .with_partials(|_, d| d[THD] = 1.0),
         V::state::<THD>(
@@ -262,17 +254,14 @@ impl FmuModel for InvertedPendulum {
                 .display_unit("deg/s")
                 .depends_on(&["omega"]),
         ),
-        V::real(
+        V::derivative::<THD>(
             Sv::real("alpha", "angular acceleration (derivative of omega)")
-                .calculated()
                 .unit("rad/s2")
                 .display_unit("deg/s2")
                 .derivative_of("omega")
                 .depends_on(&["F", "v", "theta", "omega"]),
-            |s| pendulum::dynamics(&s.p, &s.x, s.F).thdd,
-            None,
         )
-        .with_partials(|s, d| jacobian_row(s, 3, d)),
+        .with_partials(|s, d| jacobian_row(s, THD, d)),
         V::real(
             Sv::real("phi", "deviation from upright, theta - pi wrapped to [-pi, pi) (the Simscape sensor's angle)")
                 .output()
@@ -375,13 +364,12 @@ impl FmuModel for InvertedPendulum {
         pendulum::derivatives(&self.p, x, self.F)
     }
 
+    // The solver needs no check here: the runtime refuses a value that is
+    // not an item of its enumeration, set or restored from an FMU state.
     fn check(&self) -> Result<(), String> {
         self.p.check()?;
         if !(self.fixed_step > 0.0 && self.fixed_step.is_finite()) {
             return Err(format!("fixedStep = {} must be > 0", self.fixed_step));
-        }
-        if ![DORMAND_PRINCE_45, RK4, ROSENBROCK_23, DOP853, AUTOMATIC].contains(&self.solver) {
-            return Err(format!("solver = {} is not an item of Solver", self.solver));
         }
         Ok(())
     }

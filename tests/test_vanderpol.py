@@ -1,4 +1,4 @@
-"""VanDerPol.fmu, the runtime's example model (runtime/examples/vanderpol/src/lib.rs), in both
+"""VanDerPol.fmu, the runtime's example model (models/vanderpol/src/lib.rs), in both
 FMI versions: fmpy's validation finds no problem, the variables are the Reference FMUs' (names and
 value references), and what fmpy simulates, Co-Simulation (the FMU's own integrator) and Model
 Exchange (fmpy's CVode), matches an independent solution of the same equations (scipy's
@@ -19,7 +19,7 @@ from pendulum_fmu import paths
 MU = 1.0  # the start value of mu
 X_START = (2.0, 0.0)  # the start values of x0, x1
 # The Reference FMUs' VanDerPol: value reference of each variable.
-REFERENCE_VRS = {"time": 0, "x0": 1, "der_x0": 2, "x1": 3, "der_x1": 4, "mu": 5}
+REFERENCE_VRS = {"time": 0, "x0": 1, "der(x0)": 2, "x1": 3, "der(x1)": 4, "mu": 5}
 TOLERANCE = 1e-8  # the agreement required with the independent solution
 
 

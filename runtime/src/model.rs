@@ -47,8 +47,8 @@ pub struct Variable<M> {
     /// knowns, the continuous states in state order and then the inputs in
     /// declaration order.
     pub partials: Option<fn(&M, &mut [f64])>,
-    /// Where the standard lets it be set: a bit per
-    /// [`Phase`](crate::simulation::values::Phase), worked out once, here.
+    /// Where the standard lets it be set: a bit per [`Phase`], worked out
+    /// once, here.
     pub(crate) settable: u8,
 }
 
@@ -110,6 +110,20 @@ impl<M> Variable<M> {
         .with_partials(|_, d| d[I] = 1.0)
     }
 
+    /// The derivative of continuous state `I` (`meta` names the state with
+    /// `derivative_of`): initial calculated, read as component `I` of
+    /// [`FmuModel::derivatives`] at the model's states, so that the
+    /// equations are written once, there. Its partials are the model's to
+    /// give ([`Variable::with_partials`]). Accessors see no time, so the
+    /// right-hand side is evaluated at `t = 0`: for autonomous equations
+    /// only (those that do not read `t`).
+    pub const fn derivative<const I: usize>(meta: ScalarVariable) -> Self
+    where
+        M: FmuModel,
+    {
+        Self::calculated(meta, |s| s.derivatives(0.0, &s.states()).as_slice()[I])
+    }
+
     /// A variable without partials; where it is settable follows from `meta`.
     const fn with_access(meta: ScalarVariable, access: Access<M>) -> Self {
         Self {
@@ -128,6 +142,33 @@ impl<M> Variable<M> {
     }
 }
 
+/// Where an instance is, as far as setting variables goes: the footnotes of
+/// FMI 2.0.5, 4.2.4 and 3.2.3 (FMI 3.0 keeps the same rules).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Phase {
+    /// After instantiation, before initialization.
+    Instantiated,
+    /// Initialization mode.
+    Initialization,
+    /// Co-Simulation at a communication point, Model Exchange in event mode.
+    Running,
+    /// Model Exchange between events.
+    ContinuousTime,
+    /// Nothing can be set (terminated, after an error or a failed step).
+    Closed,
+}
+
+impl Phase {
+    /// Its bit in [`Variable`]'s settable phases (none for `Closed`).
+    pub const fn bit(self) -> u8 {
+        match self {
+            Phase::Closed => 0,
+            other => 1 << other as u8,
+        }
+    }
+}
+
 /// The phases in which the standard lets a variable be set (FMI 2.0.5,
 /// 4.2.4 and 3.2.3 footnotes; FMI 3.0 keeps the rules): before
 /// initialization initial exact and approx; during it initial exact; at a
@@ -135,7 +176,6 @@ impl<M> Variable<M> {
 /// continuous-time mode continuous inputs; and inputs throughout (also
 /// before initialization, their start value, as fmpy sets them).
 const fn settable_in(m: &ScalarVariable) -> u8 {
-    use crate::simulation::values::Phase;
     let initial = m.effective_initial();
     let input = matches!(m.causality, Causality::Input);
     let exact = matches!(initial, Some(Initial::Exact));

@@ -33,13 +33,10 @@ impl FmuModel for VanDerPol {
     // The partials are with respect to the states, in state order (x0, x1).
     const VARIABLES: &'static [V] = &[
         V::state::<0>(Sv::real("x0", "the first state").start(2.0)),
-        V::calculated(Sv::real("der_x0", "").derivative_of("x0"), |s| s.x[1])
+        V::derivative::<0>(Sv::real("der(x0)", "").derivative_of("x0"))
             .with_partials(|_, d| d[1] = 1.0),
         V::state::<1>(Sv::real("x1", "the second state").start(0.0)),
-        V::calculated(Sv::real("der_x1", "").derivative_of("x1"), |s| {
-            s.derivatives(0.0, &s.x)[1]
-        })
-        .with_partials(|s, d| {
+        V::derivative::<1>(Sv::real("der(x1)", "").derivative_of("x1")).with_partials(|s, d| {
             d[0] = -2.0 * s.mu * s.x[0] * s.x[1] - 1.0;
             d[1] = s.mu * (1.0 - s.x[0] * s.x[0]);
         }),

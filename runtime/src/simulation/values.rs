@@ -8,32 +8,9 @@ use crate::declarations::variable;
 use crate::model::{Access, FmuModel, Variable};
 use crate::status::Refusal;
 
-/// Where an instance is, as far as setting variables goes: the footnotes of
-/// FMI 2.0.5, 4.2.4 and 3.2.3 (FMI 3.0 keeps the same rules).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u8)]
-pub enum Phase {
-    /// After instantiation, before initialization.
-    Instantiated,
-    /// Initialization mode.
-    Initialization,
-    /// Co-Simulation at a communication point, Model Exchange in event mode.
-    Running,
-    /// Model Exchange between events.
-    ContinuousTime,
-    /// Nothing can be set (terminated, after an error or a failed step).
-    Closed,
-}
-
-impl Phase {
-    /// Its bit in [`Variable`]'s settable phases (none for `Closed`).
-    pub const fn bit(self) -> u8 {
-        match self {
-            Phase::Closed => 0,
-            other => 1 << other as u8,
-        }
-    }
-}
+// Where the phases are defined: with the variables whose settable bits
+// they index (the model layer); re-exported for the instance layer.
+pub use crate::model::Phase;
 
 /// A variable's name for messages.
 pub(crate) fn name_of<M: FmuModel>(vr: u32) -> &'static str {
