@@ -1,4 +1,4 @@
-"""The FMI 3.0 modelDescription.xml of both models, as their describe binaries write it
+"""The FMI 3.0 modelDescription.xml of both models, as their describe examples write it
 (`describe-inverted-pendulum xml3 <date>`, `describe-state-feedback xml3 <date>`), checked
 against the standard with the tools that can be had here, and against the FMI 2.0
 description written from the same declarations.
@@ -26,7 +26,7 @@ description written from the same declarations.
 * The instantiationToken: a {uuid} of version 5, independent of the generation date,
   different from the model's FMI 2.0 GUID.
 
-The describe binaries are run through cargo (`--release`, as build-fmu runs them).
+The describe examples are run through cargo (the dev profile, as build-fmu runs them).
 """
 
 from __future__ import annotations
@@ -49,10 +49,10 @@ from lxml import etree
 
 from pendulum_fmu import paths
 
-# (model, cargo package, describe binary)
+# model: its cargo package (whose example describe-<package> prints its model description)
 MODELS = {
-    "InvertedPendulum": ("inverted-pendulum", "describe-inverted-pendulum"),
-    "StateFeedback": ("state-feedback", "describe-state-feedback"),
+    "InvertedPendulum": "inverted-pendulum",
+    "StateFeedback": "state-feedback",
 }
 DATE = "2026-01-01T00:00:00Z"
 FMI2_TO_FMI3_TYPE = {"Real": "Float64", "Integer": "Int32", "Enumeration": "Enumeration"}
@@ -60,12 +60,12 @@ FMI2_TO_FMI3_TYPE = {"Real": "Float64", "Integer": "Int32", "Enumeration": "Enum
 
 @functools.cache
 def describe(model: str, command: str, date: str = DATE) -> str:
-    """What `<describe binary> <command> <date>` prints."""
-    package, binary = MODELS[model]
+    """What `<describe example> <command> <date>` prints."""
+    package = MODELS[model]
     cargo = os.environ.get("CARGO", "cargo")
     run = subprocess.run(
-        [cargo, "run", "--release", "--quiet", "-p", package, "--features", "describe"]
-        + ["--bin", binary, "--", command, date],
+        [cargo, "run", "--quiet", "-p", package, "--example", f"describe-{package}"]
+        + ["--", command, date],
         cwd=paths.REPO,
         capture_output=True,
         text=True,

@@ -1,16 +1,18 @@
-//! The `describe` command of a model crate: prints the FMU's
-//! `modelDescription.xml`, its documentation page, its picture and the files
-//! of its reference experiment, so that the packager (build-fmu) needs no
-//! model code linked in.
+//! The `describe` command of a model crate, its example
+//! `describe-<package>`: prints the FMU's `modelDescription.xml`, its
+//! documentation page, its picture and the files of its reference
+//! experiment, so that the packager (build-fmu) needs no model code linked
+//! in, and the FMU's library nothing of this crate (a dev-dependency of the
+//! model crate).
 //!
 //! ```text
-//! <describe-bin> identifier                    the modelIdentifier
-//! <describe-bin> xml <generationDateAndTime>   modelDescription.xml (FMI 2.0)
-//! <describe-bin> xml3 <generationDateAndTime>  modelDescription.xml (FMI 3.0)
-//! <describe-bin> html                          documentation/index.html
-//! <describe-bin> png                           model.png (nothing: no picture)
-//! <describe-bin> reference                     the names of the reference files, one a line
-//! <describe-bin> reference <name>              one of them
+//! <describe-example> identifier                    the modelIdentifier
+//! <describe-example> xml <generationDateAndTime>   modelDescription.xml (FMI 2.0)
+//! <describe-example> xml3 <generationDateAndTime>  modelDescription.xml (FMI 3.0)
+//! <describe-example> html                          documentation/index.html
+//! <describe-example> png                           model.png (nothing: no picture)
+//! <describe-example> reference                     the names of the reference files, one a line
+//! <describe-example> reference <name>              one of them
 //! ```
 //!
 //! A model without a page of its own gets [`page::default_page`], generated

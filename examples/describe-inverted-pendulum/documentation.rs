@@ -3,7 +3,7 @@
 //! simulated here with the FMU's own model and integrator.
 
 use fmu_describe::page;
-use fmu_model_description::{Causality, DefaultExperiment};
+use fmu_model_description::{Causality, DefaultExperiment, Type};
 use fmu_runtime::solver::{DormandPrince45, Ode, Solver};
 use fmu_runtime::{FmuModel, scalar_variables};
 use plotters::prelude::*;
@@ -159,28 +159,50 @@ laws for cart and pendulum with the interaction forces <i>N</i>, <i>P</i>; their
 
 /// Co-Simulation and Model Exchange in one binary.
 const INTERFACES_SECTION: &str = r#"<h2>Interfaces</h2>
-<p>One binary offers both FMI 2.0 interfaces: <b>Co-Simulation</b>, where the FMU integrates itself (below), and
-<b>Model Exchange</b>, where the importer's solver integrates the four continuous states x, v, theta, omega (in
-that order; their derivatives are v, a, omega, alpha). Both provide <code>fmi2GetDirectionalDerivative</code> from
-the exact Jacobian of the mass-matrix form: unknowns are the outputs and the state derivatives, knowns the input F and
-the states. At the upright equilibrium it is the tutorial's linear model.</p>
+<p>One binary offers both interfaces of FMI 2.0 and of FMI 3.0: <b>Co-Simulation</b>, where the FMU integrates itself
+(below), and <b>Model Exchange</b>, where the importer's solver integrates the four continuous states x, v, theta, omega
+(in that order; their derivatives are v, a, omega, alpha). Both provide directional derivatives
+(<code>fmi2GetDirectionalDerivative</code>, <code>fmi3GetDirectionalDerivative</code>) from the exact Jacobian of the
+mass-matrix form: unknowns are the outputs and the state derivatives, knowns the input F and the states. At the upright
+equilibrium it is the tutorial's linear model.</p>
 "#;
 
-/// The Co-Simulation solvers, failure handling and the default experiment.
+/// The Co-Simulation solvers (the items of the enumeration `Solver`, as
+/// declared), failure handling and the default experiment.
 fn solver_section(de: &DefaultExperiment) -> String {
+    let default = InvertedPendulum::VARIABLES
+        .iter()
+        .find_map(|v| match v.meta.ty {
+            Type::Enumeration { start, .. } if v.meta.name == "solver" => start,
+            _ => None,
+        });
+    let items: String = InvertedPendulum::INFO
+        .enumeration_types
+        .iter()
+        .filter(|t| t.name == "Solver")
+        .flat_map(|t| t.items)
+        .map(|i| {
+            let default = if Some(i.value) == default {
+                ", the default"
+            } else {
+                ""
+            };
+            format!(
+                "<li><code>solver = {}</code> ({}{default}): {}.</li>\n",
+                i.value, i.name, i.description
+            )
+        })
+        .collect();
     format!(
         r#"<h2>Solver (Co-Simulation)</h2>
-<p>The FMU integrates itself between communication points and lands exactly on each.</p>
+<p>The FMU integrates itself between communication points, to the tolerance of the experiment (default {tol:e}); an
+error-controlled method's step size carries over from one communication step to the next.</p>
 <ul>
-<li><code>solver = 1</code> (DormandPrince45, default): embedded Dormand-Prince 5(4) pair with PI step-size control,
-relative and absolute tolerance from <code>fmi2SetupExperiment</code> (default {tol:e}); its step size carries over
-from one communication step to the next.</li>
-<li><code>solver = 2</code> (RK4): classic Runge-Kutta 4 with the fixed internal step <code>fixedStep</code>
-(default 1 ms), the last step shortened to land on the communication point.</li>
-</ul>
-<p>A step whose integration fails (a non-finite state, a step-size underflow) returns <code>fmi2Discard</code>, keeps the
-last good state and reports it through <code>fmi2GetRealStatus(fmi2LastSuccessfulTime)</code>. FMU states can be
-saved, restored and serialized. Default experiment: {start} s to {stop} s, communication step {step} s.</p>
+{items}</ul>
+<p>A step whose integration fails (a non-finite state, a step-size underflow) returns <code>fmi2Discard</code>
+(<code>fmi3Discard</code>), keeps the last good state and reports its time (<code>fmi2GetRealStatus</code> with
+<code>fmi2LastSuccessfulTime</code>; <code>fmi3DoStep</code>'s <code>lastSuccessfulTime</code>). FMU states can be saved,
+restored and serialized. Default experiment: {start} s to {stop} s, communication step {step} s.</p>
 "#,
         tol = de.tolerance,
         start = de.start_time,
