@@ -170,6 +170,13 @@ fn jacobian_row(s: &InvertedPendulum, i: usize, d: &mut [f64]) {
     d[FORCE] = b[i];
 }
 
+/// The derivative of state `I`: its value component `I` of the model's
+/// derivatives, its partials row `I` of the exact Jacobian (both written
+/// once, in [`pendulum`]).
+const fn derivative<const I: usize>(meta: Sv) -> V {
+    V::derivative::<I>(meta).with_partials(|s, d| jacobian_row(s, I, d))
+}
+
 /// A fixed physical parameter read and written through `Parameters`.
 const fn parameter(
     meta: Sv,
@@ -212,26 +219,24 @@ impl FmuModel for InvertedPendulum {
                 .unit("m")
                 .depends_on(&["x"]),
         ),
-        V::derivative::<X>(
+        derivative::<X>(
             Sv::real("der(x)", "derivative of x: the cart velocity v")
                 .unit("m/s")
                 .derivative_of("x")
                 .depends_on(&["v"]),
-        )
-        .with_partials(|_, d| d[XD] = 1.0),
+        ),
         V::state::<XD>(
             Sv::real("v", "cart velocity (state)")
                 .start(0.0)
                 .unit("m/s")
                 .depends_on(&["v"]),
         ),
-        V::derivative::<XD>(
+        derivative::<XD>(
             Sv::real("a", "cart acceleration (derivative of v)")
                 .unit("m/s2")
                 .derivative_of("v")
                 .depends_on(&["F", "v", "theta", "omega"]),
-        )
-        .with_partials(|s, d| jacobian_row(s, XD, d)),
+        ),
         V::state::<THETA>(
             Sv::real("theta", "pendulum angle from the downward vertical (state, unwrapped; pi is upright)")
                 .start(PI)
@@ -239,14 +244,13 @@ impl FmuModel for InvertedPendulum {
                 .display_unit("deg")
                 .depends_on(&["theta"]),
         ),
-        V::derivative::<THETA>(
+        derivative::<THETA>(
             Sv::real("der(theta)", "derivative of theta: the angular velocity omega")
                 .unit("rad/s")
                 .display_unit("deg/s")
                 .derivative_of("theta")
                 .depends_on(&["omega"]),
-        )
-        .with_partials(|_, d| d[THD] = 1.0),
+        ),
         V::state::<THD>(
             Sv::real("omega", "angular velocity (state)")
                 .start(0.0)
@@ -254,14 +258,13 @@ impl FmuModel for InvertedPendulum {
                 .display_unit("deg/s")
                 .depends_on(&["omega"]),
         ),
-        V::derivative::<THD>(
+        derivative::<THD>(
             Sv::real("alpha", "angular acceleration (derivative of omega)")
                 .unit("rad/s2")
                 .display_unit("deg/s2")
                 .derivative_of("omega")
                 .depends_on(&["F", "v", "theta", "omega"]),
-        )
-        .with_partials(|s, d| jacobian_row(s, THD, d)),
+        ),
         V::real(
             Sv::real("phi", "deviation from upright, theta - pi wrapped to [-pi, pi) (the Simscape sensor's angle)")
                 .output()
