@@ -13,7 +13,7 @@
 //!   (re-exported from the model description crate with the declarations);
 //! - [`check_declarations`], [`scalar_variables`],
 //!   [`with_model_description`] and [`with_fmi3_model_description`] for its
-//!   tests, documentation and describe binary;
+//!   tests, documentation and describe example;
 //! - [`model_info!`] (the function [`model_info()`] without the package's
 //!   version and license) and [`NoStates`]: the defaults most models take;
 //! - [`export_fmi2!`] and [`export_fmi3!`] for its `cdylib`.
@@ -25,7 +25,7 @@
 //! [`model_info!`] and the trait's defaults give the rest (a model without
 //! states writes `type State = NoStates;` and no equations). The complete
 //! example, the Van der Pol oscillator of the Reference FMUs packaged by
-//! build-fmu, is `runtime/examples/vanderpol/src/lib.rs`; exponential decay
+//! build-fmu, is `models/vanderpol/src/lib.rs`; exponential decay
 //! in a few lines:
 //!
 //! ```
@@ -48,7 +48,7 @@
 //!     // Value references 1, 2, 3 (0 is time); partials by the states.
 //!     const VARIABLES: &'static [V] = &[
 //!         V::state::<0>(Sv::real("x", "the decaying quantity").start(1.0)),
-//!         V::calculated(Sv::real("der_x", "dx/dt").derivative_of("x"), |s| -s.k * s.x[0])
+//!         V::derivative::<0>(Sv::real("der(x)", "dx/dt").derivative_of("x"))
 //!             .with_partials(|s, d| d[0] = -s.k),
 //!         V::real(Sv::real("k", "rate").fixed_parameter().start(1.0), |s| s.k, Some(|s, v| s.k = v)),
 //!     ];
@@ -71,16 +71,17 @@
 //! fmu_runtime::export_fmi3!(Decay);
 //!
 //! fn main() {
-//!     // What the describe binary checks before it writes the XML.
+//!     // What the describe example checks before it writes the XML.
 //!     fmu_runtime::check_declarations::<Decay>().unwrap();
 //!     let xml = Decay::model_description_xml("2026-01-01T00:00:00Z");
-//!     assert!(xml.contains(r#"name="der_x""#));
+//!     assert!(xml.contains(r#"name="der(x)""#));
 //! }
 //! ```
 //!
 //! build-fmu packages every workspace package that has a
-//! `[package.metadata.fmu]` table, a `cdylib` and a `describe-<package>`
-//! binary (`fmu_describe::run`, with the feature `describe`).
+//! `[package.metadata.fmu]` table, a `cdylib` and an example
+//! `describe-<package>` (`fmu_describe::run`, with `fmu-describe` a
+//! dev-dependency).
 //!
 //! [`c_types`] are the C types of the FMI headers, each version's under its
 //! name ([`c_types::fmi2`], [`c_types::fmi3`]), for importers written in
@@ -228,7 +229,7 @@ pub mod capabilities {
 #[doc(hidden)]
 pub mod __private {
     pub use crate::logging::Sink;
-    pub use crate::simulation::values::Phase;
+    pub use crate::model::Phase;
     pub use crate::snapshot::MachineCode;
     pub use crate::version::{Belongs, Call, Interface, State, Version};
 

@@ -5,7 +5,7 @@
 use std::fmt;
 
 use crate::logging::Sink;
-use crate::simulation::values::Phase;
+use crate::model::Phase;
 use crate::snapshot::MachineCode;
 
 /// The interface an instance was instantiated for.
@@ -198,8 +198,8 @@ macro_rules! version_states {
         const TERMINATED: MachineState = MachineState::Terminated;
         const ERROR: MachineState = MachineState::Error;
 
-        fn phase(state: MachineState) -> $crate::simulation::values::Phase {
-            use $crate::simulation::values::Phase;
+        fn phase(state: MachineState) -> $crate::model::Phase {
+            use $crate::model::Phase;
             match state {
                 MachineState::Instantiated => Phase::Instantiated,
                 MachineState::InitializationMode => Phase::Initialization,

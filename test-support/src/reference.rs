@@ -3,7 +3,7 @@
 //! the FMU with: the right-hand side, its Jacobian by central differences,
 //! the tutorial's linear model, a classic RK4 integrator and the tutorial's
 //! experiment integrated with it. The experiment is also the reference
-//! result shipped inside the FMU (`src/experiment.rs`).
+//! result shipped inside the FMU (`examples/describe-inverted-pendulum/experiment.rs`).
 //!
 //! The equations are model.md's mass-matrix form
 //!

@@ -491,7 +491,7 @@ impl<M: FmuModel> Stepper<'_, M> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::simulation::values::Phase;
+    use crate::model::Phase;
     use crate::test_model::Oscillator;
 
     fn running() -> Simulation<Oscillator> {

@@ -5,12 +5,8 @@ use fmu_model_description::{Causality, ModelInfo, Type};
 
 use super::Simulation;
 use crate::declarations::variable;
-use crate::model::{Access, FmuModel, Variable};
+use crate::model::{Access, FmuModel, Phase, Variable};
 use crate::status::Refusal;
-
-// Where the phases are defined: with the variables whose settable bits
-// they index (the model layer); re-exported for the instance layer.
-pub use crate::model::Phase;
 
 /// A variable's name for messages.
 pub(crate) fn name_of<M: FmuModel>(vr: u32) -> &'static str {
