@@ -10,16 +10,23 @@
 #     simulator and validator)                  project's shared/thirdparty/ beside the clone
 #                                               (../shared/thirdparty, or $SHARED_THIRDPARTY),
 #                                               with cmake, make, a C compiler and cargo
+#   OMSimulator 3.0.0-111 (OpenModelica's       built offline by build-omsimulator.sh from
+#     co-simulation engine: its command line    the same shared/thirdparty/, with CMake >= 3.14,
+#     and its Python package OMSimulator)       make and g++ (apt-get); its Python API needs
+#                                               lxml (pinned in requirements.txt)
 #
 # The slow builds are cached outside the clone, so that they survive clean clones:
 #   ${XDG_CACHE_HOME:-$HOME/.cache}/inverted-pendulum-fmu/fmi-sim-0.7.0-O0/bin/fmi-sim
 #   ${XDG_CACHE_HOME:-$HOME/.cache}/inverted-pendulum-fmu/fmucheck-<key>/fmuCheck.linux64
 #   ${XDG_CACHE_HOME:-$HOME/.cache}/inverted-pendulum-fmu/fmusim-0.8.0-<key>/fmusim
+#   ${XDG_CACHE_HOME:-$HOME/.cache}/inverted-pendulum-fmu/omsimulator-3.0.0-111-<key>/
+#     (bin/OMSimulator, lib/x86_64-linux-gnu/OMSimulator/; complete with the stamp .complete)
 # where <key> is a hash of the sources and the build script (a change rebuilds it).
 # fmusim's sources (3.5 MB: fmusim and fmi-rs with a one-line fix, SUNDIALS, libxml2) stay in
 # shared/thirdparty/ rather than in the repository: CI has shared/ beside the clone, and the
 # cache key is taken from them, so the repository carries no second copy to keep in step.
-# fmusim takes 3 to 10 minutes to build on 2 cores (its crates from crates.io).
+# fmusim takes 3 to 10 minutes to build on 2 cores (its crates from crates.io); OMSimulator
+# 9 minutes on idle cores, 30 to 50 beside other builds (C++: xerces-c, SUNDIALS, its library).
 # fmi-sim is built at opt-level 0 (and no debug info): its dependencies (arrow) then cost
 # about 330 s of CPU instead of about 1250 s at cargo install's default opt-level 3, a
 # few minutes on 2 cores, and the short runs the tests make stay well under a second each
@@ -37,15 +44,17 @@
 #
 # stdout: for each tool that is there, the lines for the tests (scripts/test
 # exports them): FMU_REQUIRE_ECOS=1; FMI_SIM=<path> FMU_REQUIRE_FMI_SIM=1;
-# FMUCHECK=<path> FMU_REQUIRE_FMUCHECK=1; FMUSIM=<path> FMU_REQUIRE_FMUSIM=1.
+# FMUCHECK=<path> FMU_REQUIRE_FMUCHECK=1; FMUSIM=<path> FMU_REQUIRE_FMUSIM=1;
+# OMSIMULATOR=<its install folder> FMU_REQUIRE_OMSIMULATOR=1.
 # A FMU_REQUIRE_* flag turns the test's skip into a failure. Exit status 0
-# when all four are there;
+# when all five are there;
 # otherwise non-zero, after a loud message naming what is missing (the tests
 # of the missing tool then skip with a loud reason).
 set -uo pipefail
 
 FMI_SIM_VERSION=0.7.0
 FMUSIM_VERSION=0.8.0
+OMSIMULATOR_VERSION=3.0.0-111
 TOOL=importers-toolchain
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 # shellcheck source=scripts/toolchain-lib.sh
@@ -191,9 +200,66 @@ else
 fi
 fmusim_ok && printf 'FMUSIM=%s\nFMU_REQUIRE_FMUSIM=1\n' "$fmusim"
 
+# ---- OMSimulator --------------------------------------------------------------------
+# Built by build-omsimulator.sh straight into its cached folder: the install's RUNPATHs
+# (bin/OMSimulator and the Python package's library) name that folder, so the product cannot
+# be moved there after a build elsewhere, as the others are. The folder is complete only with
+# the stamp .complete, written after the build succeeded: a folder without it is an
+# interrupted build, removed and built again. A lock on <folder>.lock keeps a second run
+# (another clone's scripts/test) from removing a build under way; it waits for it instead.
+omsimulator_sources=("$shared_thirdparty/OMSimulator-$OMSIMULATOR_VERSION-src.tar.gz"
+                     "$shared_thirdparty/build-omsimulator.sh")  # in this order: the cache key
+omsimulator=""
+if ls "${omsimulator_sources[@]}" >/dev/null 2>&1; then
+    key=$(cat "${omsimulator_sources[@]}" | sha256sum | cut -c1-16)
+    omsimulator="$cache/omsimulator-$OMSIMULATOR_VERSION-$key"
+fi
+omsimulator_ok() {
+    [ -n "$omsimulator" ] && [ -f "$omsimulator/.complete" ] && [ -x "$omsimulator/bin/OMSimulator" ] &&
+        [[ $("$omsimulator/bin/OMSimulator" --version 2>&1) == *"OMSimulator v$OMSIMULATOR_VERSION-"* ]]
+}
+# CMake 3.14 or newer (the first cmake on PATH: .venv/bin/cmake, CMake 4, does), g++ and make.
+cmake_3_14() {
+    local v
+    v=$(cmake --version 2>/dev/null | head -n 1) || return 1
+    v=${v#cmake version }
+    [[ $v =~ ^([0-9]+)\.([0-9]+) ]] &&
+        { [ "${BASH_REMATCH[1]}" -gt 3 ] || { [ "${BASH_REMATCH[1]}" -eq 3 ] && [ "${BASH_REMATCH[2]}" -ge 14 ]; }; }
+}
+omsimulator_tools_ok() { cmake_3_14 && command -v make >/dev/null && command -v g++ >/dev/null; }
+# The build into $omsimulator under its lock; a run that finds the stamp once it holds the
+# lock has waited for another's build and builds nothing.
+build_omsimulator() {
+    local t0=$SECONDS
+    mkdir -p "$cache" && exec {lock}>"$omsimulator.lock" && flock "$lock" || return 1
+    if ! omsimulator_ok; then
+        rm -rf "$omsimulator"
+        if bash "$shared_thirdparty/build-omsimulator.sh" "$omsimulator" >&2 &&
+            [ -x "$omsimulator/bin/OMSimulator" ]; then
+            touch "$omsimulator/.complete"
+        else
+            rm -rf "$omsimulator"  # no half-built folder left in the cache
+        fi
+    fi
+    exec {lock}>&-
+    omsimulator_ok && say "OMSimulator $OMSIMULATOR_VERSION: built in $((SECONDS - t0)) s ($omsimulator)"
+}
+if [ -z "$omsimulator" ]; then
+    missing+=("OMSimulator $OMSIMULATOR_VERSION: its sources are not in $shared_thirdparty (the project's shared/thirdparty/ beside the clone; or set SHARED_THIRDPARTY)")
+elif ! to_build omsimulator_ok "OMSimulator $OMSIMULATOR_VERSION" "$omsimulator"; then
+    :
+elif ! { omsimulator_tools_ok || { apt_install cmake build-essential && omsimulator_tools_ok; }; }; then
+    missing+=("OMSimulator $OMSIMULATOR_VERSION: its build needs CMake >= 3.14, make and g++ (Debian packages cmake, build-essential)")
+else
+    [ -d "$omsimulator" ] && say "OMSimulator: $omsimulator has no stamp .complete (an interrupted build): building it again"
+    say "building OMSimulator $OMSIMULATOR_VERSION from $shared_thirdparty (10 to 50 minutes on 2 cores)"
+    build_omsimulator || failed+=("OMSimulator $OMSIMULATOR_VERSION (the build failed)")
+fi
+omsimulator_ok && printf 'OMSIMULATOR=%s\nFMU_REQUIRE_OMSIMULATOR=1\n' "$omsimulator"
+
 # ---- verdict ----------------------------------------------------------------
 if [ ${#missing[@]} -eq 0 ] && [ ${#failed[@]} -eq 0 ]; then
-    say "OK: Ecos, fmi-sim, the FMU Compliance Checker and fmusim are there"
+    say "OK: Ecos, fmi-sim, the FMU Compliance Checker, fmusim and OMSimulator are there"
     exit 0
 fi
 [ ${#missing[@]} -eq 0 ] || report_missing "The tests of the missing importers will be skipped."
