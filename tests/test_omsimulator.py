@@ -87,6 +87,9 @@ ALL_FMUS = {
     "StateFeedback 3.0": paths.controller_fmu3,
 }
 STATES = ("x", "v", "theta", "omega")
+#: the pendulum's DefaultExperiment tolerance.  A wc system passes its own tolerance to every
+#: FMU's fmi2SetupExperiment (default 1e-4, OMSimulator's --tolerance), so it is set.
+TOLERANCE = 1e-9
 
 
 # ---- where OMSimulator is ----------------------------------------------------------------
@@ -188,6 +191,7 @@ oms_addSubModel("m.root.pendulum", "{fmu}")
 oms_setResultFile("m", "")
 oms_setStopTime("m", {stop!r})
 oms_setFixedStepSize("m.root", {h!r})
+oms_setTolerance("m.root", {TOLERANCE!r})
 oms_instantiate("m")
 oms_setReal("m.root.pendulum.F", {PULSE_AMPLITUDE!r})
 oms_initialize("m")
@@ -292,10 +296,11 @@ def close(oms, name):
 # ---- the tutorial in Co-Simulation --------------------------------------------------------
 
 
-def capi_cs_pulse(oms, tmp_path, fmu) -> np.ndarray:
-    """lua_cs_pulse through the Python API: columns time, x, theta."""
+def capi_cs_pulse(oms, tmp_path, fmu, **tolerance) -> np.ndarray:
+    """lua_cs_pulse through the Python API (tolerance: OMSimulator's default unless given):
+    columns time, x, theta."""
     n = int(round(T_END / H))
-    new_model(oms, tmp_path, "cs", "wc", fmu, step=H)
+    new_model(oms, tmp_path, "cs", "wc", fmu, step=H, **tolerance)
     ok(oms.Capi.setReal("cs.root.pendulum.F", PULSE_AMPLITUDE), "setReal(F)")
 
     def clear(k):
@@ -320,8 +325,20 @@ def test_omsimulator_cs_tutorial_matches_reference(oms_dir, oms, tmp_path, figur
     assert np.array_equal(res.time, [0.0, *summed(0.0, H, int(round(T_END / H)))])
     err = importers.cs_tutorial_error(res, secs, figures, f"OMSimulator FMI {fmi}")
     assert err < EXACT
-    api = capi_cs_pulse(oms, tmp_path, fmu)
+    api = capi_cs_pulse(oms, tmp_path, fmu, tolerance=TOLERANCE)
     assert np.array_equal(api.x, res.x) and np.array_equal(api.theta, res.theta)
+    # Without a tolerance set: FMI 2.0 gets OMSimulator's own, 1e-4 (fmi2SetupExperiment with
+    # toleranceDefined); FMI 3.0 gets none (fmi3EnterInitializationMode, toleranceDefined
+    # false) and integrates at its default 1e-9 whatever the system's tolerance is.
+    default = capi_cs_pulse(oms, tmp_path, fmu)
+    loose = importers.tutorial_run_error(default)
+    figures(
+        f"OMSimulator FMI {fmi} CS tutorial, OMSimulator's default tolerance, vs reference", loose
+    )
+    if fmi == "2.0":
+        assert loose > 1e-6
+    else:
+        assert np.array_equal(default.x, res.x) and np.array_equal(default.theta, res.theta)
 
 
 # ---- Model Exchange: CVODE ------------------------------------------------------------------
@@ -377,7 +394,12 @@ def me_error(Y, ref) -> float:
 
 #: CVODE at the pendulum's DefaultExperiment tolerance, and 100 times tighter
 ME_TOLERANCE, ME_TOLERANCE_FINE = 1e-9, 1e-11
-ME_BOUND, ME_CONVERGENCE = 3e-4, 20.0  # as fmusim's CVODE (tests/test_fmusim.py)
+#: CVODE's error at rtol 1e-9 over the 10 s (measured 4.4e-6 for the pulse, 4.6e-6 for the free
+#: motion), and how much it must fall at the fine tolerance
+ME_BOUND, ME_CONVERGENCE = 2e-5, 20.0
+#: the pulse's (restarted) run converges unevenly: 4.4e-6, 1.7e-6, 1.7e-6, 1.2e-7 at rtol
+#: 1e-9 to 1e-12 (the upright passes amplify CVODE's local errors), so its fine run is at 1e-12
+PULSE_TOLERANCE_FINE = 1e-12
 FREE_THETA0 = 2.5  # rad: free motion, F = 0
 
 
@@ -413,7 +435,7 @@ def test_omsimulator_refuses_fmi3_model_exchange(oms, tmp_path):
 def me_pulse_in_one_run(oms, tmp_path, tolerance, step):
     """The pulse as a user first writes it: F = 1000 N set before stepUntil(1 ms), 0 after
     it, one run; times and states."""
-    assert advanced(0.0, PULSE_WIDTH, step, T_END) == PULSE_WIDTH  # the first call ends at the edge
+    assert abs(advanced(0.0, PULSE_WIDTH, step, T_END) - PULSE_WIDTH) < 1e-15  # ends at the edge
 
     def clear(k):
         if k == 1:
@@ -457,41 +479,49 @@ def test_omsimulator_me_derivatives_follow_the_input(oms, tmp_path):
         close(oms, "me")
 
 
-#: maximum steps of CVODE for the pulse in one run (each one's steps add up to 1 ms exactly)
-ONE_RUN_STEPS = (1e-3, 2.5e-4, 1.25e-4)
+#: maximum steps of CVODE for the pulse in one run
+ONE_RUN_STEPS = (1e-3, 1e-4, 2e-5)
+
+
+def pulse_end(width: float) -> np.ndarray:
+    """The reference's x, v, theta, omega at 10 s after a pulse of 1000 N lasting `width`."""
+    segments = ((0.0, width, PULSE_AMPLITUDE), (width, T_END, 0.0))
+    return R.simulate((0.0, 0.0, np.pi, 0.0), segments, np.array([0.0, T_END]))[-1]
 
 
 def test_omsimulator_me_pulse_in_one_run_overruns_the_edge(oms, tmp_path, figures, me_restarted):
     """The pulse set before stepUntil(1 ms) and cleared after it, in one run: OMSimulator's
-    CVODE (SystemSC::doStepCVODE, CV_NORMAL, no stop time) takes its steps past the edge
-    with F = 1000 N still set and interpolates back to 1 ms; the input cleared then is no
-    event, so CVODE is not re-initialized and goes on from its own state beyond the edge,
-    integrated with the pulse.  The run is off by far more than CVODE's error, by an amount
-    that falls with the maximum step (which bounds CVODE's step past the edge).  If this
-    fails, OMSimulator restarts CVODE at an input change now: test the one run as the
+    CVODE (SystemSC::doStepCVODE: CV_NORMAL, no CVodeSetStopTime) steps past the edge with
+    F = 1000 N still set and interpolates back to 1 ms; the input cleared then is no event to
+    it, so CVODE is not re-initialized and goes on from its own step beyond the edge, which
+    was integrated with the pulse.  So the run is the reference of a pulse longer by less
+    than one step of CVODE, which the maximum step bounds: x(10) and theta(10) lie between
+    the reference's for 1 ms and for 1 ms + the maximum step, far from CVODE's own error.
+    If this fails, OMSimulator restarts CVODE at an input change now: test the one run as the
     restarted one below."""
     t, Y, _ = me_restarted[ME_TOLERANCE]
     restarted = me_error(Y, R.tutorial(t))
-    errors, ends = {}, {}
+    exact = pulse_end(PULSE_WIDTH)
+    figures("reference of the tutorial: x(10), theta(10)", f"{exact[0]:.4f} m, {exact[2]:.4f} rad")
     for step in ONE_RUN_STEPS:
         t, Y = me_pulse_in_one_run(oms, tmp_path, ME_TOLERANCE, step)
-        errors[step] = me_error(Y, R.tutorial(t))
-        ends[step] = float(Y[-1, 0])
+        error = me_error(Y, R.tutorial(t))
         figures(
-            f"OMSimulator ME CVODE pulse in one run, max step {step:g}: max |dx|, |dtheta|; x(10)",
-            f"{errors[step]:.3e}; {ends[step]:.4f} m",
+            f"OMSimulator ME CVODE pulse in one run, max step {step:g}: max |dx|, |dtheta|; "
+            "x(10), theta(10)",
+            f"{error:.3e}; {Y[-1, 0]:.4f} m, {Y[-1, 2]:.4f} rad",
         )
-    figures("reference x(10) of the tutorial", f"{R.tutorial(np.array([0.0, T_END]))[-1, 0]:.4f} m")
-    assert all(e > 100 * restarted for e in errors.values()), (errors, restarted)
-    e = [errors[s] for s in ONE_RUN_STEPS]
-    assert e[0] > e[1] > e[2], errors
+        assert error > 100 * restarted, (step, error, restarted)
+        longer = pulse_end(PULSE_WIDTH + step)
+        for i in (0, 2):  # x, theta: both grow with the pulse's width here
+            assert exact[i] < Y[-1, i] <= longer[i], (step, i, exact[i], Y[-1, i], longer[i])
 
 
 @pytest.fixture(scope="module")
 def me_restarted(oms, tmp_path_factory):
     """{tolerance: (times, states, seconds)} of me_pulse_restarted at the maximum step 1 ms."""
     runs = {}
-    for tol in (ME_TOLERANCE, ME_TOLERANCE_FINE):
+    for tol in (ME_TOLERANCE, PULSE_TOLERANCE_FINE):
         t0 = time.perf_counter()
         t, Y = me_pulse_restarted(oms, tmp_path_factory.mktemp("me"), tol, H)
         runs[tol] = (t, Y, time.perf_counter() - t0)
@@ -510,7 +540,7 @@ def test_omsimulator_me_pulse_restarted_at_the_edge_matches_reference(me_restart
             f"time: OMSimulator ME CVODE rtol {tol:g} tutorial (10 s, two runs)", f"{secs:.2f} s"
         )
     assert errors[ME_TOLERANCE] < ME_BOUND
-    assert errors[ME_TOLERANCE_FINE] < errors[ME_TOLERANCE] / ME_CONVERGENCE
+    assert errors[PULSE_TOLERANCE_FINE] < errors[ME_TOLERANCE] / ME_CONVERGENCE
 
 
 # ---- ClosedLoop.ssp ----------------------------------------------------------------------
