@@ -546,29 +546,39 @@ def test_omsimulator_me_pulse_restarted_at_the_edge_matches_reference(me_restart
 # ---- ClosedLoop.ssp ----------------------------------------------------------------------
 
 
-def run_ssp(oms, ssp: Path, t_end=T_END):
+def run_ssp(oms, ssp: Path, t_end=T_END, tolerance=None, h=None):
     """The SSP as an OMSimulator user runs it (SSP(path).instantiate(): its components,
-    connections, parameter set and DefaultExperiment; OMSimulator's default 1 ms step), r
-    stepped to 0.2 at 1 s; the times and x, v, theta, omega, phi, F after each 1 ms step."""
+    connections, parameter set and DefaultExperiment; OMSimulator's default 1 ms step and
+    tolerance unless h, tolerance are given), r stepped to 0.2 at 1 s; the times and x, v,
+    theta, omega, phi, F after each step."""
     project = oms.SSP(str(ssp))  # kept to the end: its folder holds the extracted FMUs
-    project.instantiate()  # the model "model", system "root"
+    model = project.instantiate()  # the model "model", system "root"
+    if tolerance is not None:
+        model.setTolerance(tolerance)
+    if h is not None:
+        model.setFixedStepSize(h)
+    h = h or H
     names = [f"model.root.pendulum.{v}" for v in (*STATES, "phi")] + ["model.root.controller.F"]
-    n, k_step = int(round(t_end / H)), int(round(R_STEP_TIME / H))
+    n, k_step = int(round(t_end / h)), int(round(R_STEP_TIME / h))
 
     def r_step(k):
         if k == k_step:
             ok(oms.Capi.setReal("model.root.controller.r", R_STEP), "setReal(r)")
 
     try:
-        return record(oms, "model", names, summed(0.0, H, n), H, T_END, r_step)
+        return record(oms, "model", names, summed(0.0, h, n), h, T_END, r_step)
     finally:
         close(oms, "model")
 
 
+#: a step exact in binary, so that OMSimulator's sums t + h are the grid k h
+EXACT_H = 1 / 1024
+
+
 def test_omsimulator_ssp_matches_the_reference_of_its_coupling(oms, tmp_path, figures):
-    ssp = fmu_of(paths.ssp_file)
+    ssp = Path(fmu_of(paths.ssp_file))
     t0 = time.perf_counter()
-    t, rec = run_ssp(oms, Path(ssp))
+    t, rec = run_ssp(oms, ssp)
     figures("time: OMSimulator ClosedLoop.ssp (10 s at 1 ms)", f"{time.perf_counter() - t0:.2f} s")
     x, phi = rec[:, 0], rec[:, 4]
     assert rec[0, 2] == THETA0  # the SSD's parameter set: theta = pi + 0.1
@@ -589,11 +599,16 @@ def test_omsimulator_ssp_matches_the_reference_of_its_coupling(oms, tmp_path, fi
         )
     assert max(errors[0]) < EXACT
     assert 1e-5 < errors[1][0] < 2e-3 and 1e-5 < errors[1][1] < 3e-3
-    # like with like: the own master couples the same way
+    # like with like: the own master couples the same way.  At 1 ms they differ at the FMU's
+    # own error (OMSimulator's steps t + h - t differ from h in the last bits, so the FMU's
+    # integrator takes other steps); on a grid exact in binary they agree to the bit.
     own = CL.run_own(CL.Experiment(h=H, t_end=T_END))
     dx, dphi = float(np.abs(x - own.x).max()), float(np.abs(phi - own.phi).max())
-    figures("[omsimulator ssp] vs [own master]: max |dx|, |dphi|", f"{dx:.1e}, {dphi:.1e}")
-    assert dx < LIKE and dphi < LIKE
+    figures("[omsimulator ssp] vs [own master] at 1 ms: max |dx|, |dphi|", f"{dx:.1e}, {dphi:.1e}")
+    assert dx < EXACT and dphi < EXACT
+    _, exact = run_ssp(oms, ssp, t_end=2.0, tolerance=TOLERANCE, h=EXACT_H)
+    own = CL.run_own(CL.Experiment(h=EXACT_H, t_end=2.0))
+    assert np.array_equal(exact[:, 0], own.x) and np.array_equal(exact[:, 4], own.phi)
 
 
 # ---- the algebraic loop ------------------------------------------------------------------
@@ -615,13 +630,15 @@ def index_of(md: bytes, name: str) -> int:
 
 
 def dependency_edges(oms, tmp_path, ssp: Path) -> dict[str, set[tuple[str, str]]]:
-    """OMSimulator's three dependency graphs of the imported SSP (oms_exportDependencyGraphs,
-    not wrapped by its Python package: called through its library), as sets of edges."""
+    """OMSimulator's three dependency graphs of the imported and initialized SSP
+    (oms_exportDependencyGraphs, not wrapped by its Python package: called through its
+    library), as sets of edges."""
     import ctypes
 
     project = oms.SSP(str(ssp))
     project.instantiate()
     try:
+        ok(oms.Capi.initialize("model"), "initialize")  # where the graphs are sorted
         lib = oms.Capi.obj
         lib.oms_exportDependencyGraphs.argtypes = [ctypes.c_char_p] * 4
         files = {g: tmp_path / f"{g}.dot" for g in ("initialization", "event", "simulation")}
@@ -707,7 +724,8 @@ oms_setResultFile("bad", "")
 oms_setReal("bad.root.pendulum.M", -1.0)
 local s1 = oms_instantiate("bad")
 local s2 = oms_initialize("bad")
-print(string.format("STATUS instantiate %d initialize %d", s1, s2))
+print(string.format("STATUS instantiate %d initialize %d M %.17g", s1, s2,
+                    (oms_getReal("bad.root.pendulum.M"))))
 oms_terminate("bad")
 oms_delete("bad")
 oms_newModel("good")
@@ -725,15 +743,22 @@ oms_delete("good")
 
 
 def test_omsimulator_logs_the_fmu_and_survives_a_refused_parameter(oms_dir, tmp_path):
-    r, cmd, _ = run_cli(
-        oms_dir, tmp_path, script=lua_refused_parameter(fmu_of(paths.pendulum_fmu), tmp_path)
-    )
+    """The FMU's refusal of M = -1 (fmi2SetReal returns fmi2Error and logs why) arrives in
+    OMSimulator's log as an error, in the FMU's words; OMSimulator then goes on: instantiate
+    and initialize report ok (it does not pass the start value's failure on), the pendulum
+    keeps its M = 0.5, and a second model in the same process runs."""
+    script = lua_refused_parameter(fmu_of(paths.pendulum_fmu), tmp_path)
+    r, cmd, _ = run_cli(oms_dir, tmp_path, script=script)
     importers.assert_ran(cmd, r)  # the process ran to its end
     out = r.stdout + r.stderr
-    # the FMU's own message, through its logger callback, as an error of OMSimulator's log
-    assert re.search(r"^error: .*\[fmi2Error\] pendulum/logStatusError: .*\bM\b", out, re.M), out
-    status = re.search(r"^STATUS instantiate (\d) initialize (\d)", out, re.M)
-    assert status and "3" in status.groups(), out  # oms_status_error
+    refusal = (
+        r"^error: +\[fmi2logger\] \[fmi2Error\] pendulum/logStatusError: "
+        r"fmi2SetReal: cart mass M = -1"
+    )
+    assert re.search(refusal, out, re.M), out
+    assert re.search(r"^error: .*Failed to set start value for M$", out, re.M), out
+    status = re.search(r"^STATUS instantiate (\d) initialize (\d) M (\S+)", out, re.M)
+    assert status and status.groups() == ("0", "0", "0.5"), out
     alive = re.search(r"^ALIVE (\d) (\S+)", out, re.M)
     assert alive and alive.group(1) == "0" and float(alive.group(2)) > 0.0, out
 
@@ -743,34 +768,54 @@ def test_omsimulator_logs_the_fmu_and_survives_a_refused_parameter(oms_dir, tmp_
 WARNING_OR_ERROR = re.compile(r"^(?:.*\| )?(warning|error):", re.M)
 
 
-@pytest.mark.parametrize("name", [*ALL_FMUS, "ClosedLoop.ssp"])
-def test_omsimulator_checks_are_clean(oms_dir, tmp_path, name):
-    """bin/OMSimulator FILE: the import of the FMU (its model description, model structure
-    and start values) or of the SSP (its SSD checked against the SSP 1.0 schema, each FMU
-    imported), then a short run: no warning, no error."""
-    f = fmu_of(ALL_FMUS.get(name, paths.ssp_file))
-    r, cmd, _ = run_cli(
-        oms_dir, tmp_path, f, "--mode=cs", "--stopTime=0.01", "--resultFile=check.csv"
-    )
+@pytest.mark.parametrize("name", list(ALL_FMUS))
+def test_omsimulator_checks_of_the_fmus_are_clean(oms_dir, tmp_path, name):
+    """bin/OMSimulator X.fmu: its import (the model description, the model structure's
+    outputs, derivatives and initial unknowns against the variables, the start values), then
+    its DefaultExperiment for 0.01 s in Co-Simulation: no warning, no error."""
+    args = (fmu_of(ALL_FMUS[name]), "--mode=cs", "--stopTime=0.01", "--resultFile=check.csv")
+    r, cmd, _ = run_cli(oms_dir, tmp_path, *args)
     importers.assert_ran(cmd, r)
     out = r.stdout + r.stderr
     assert not WARNING_OR_ERROR.search(out), out
 
 
-def test_omsimulator_check_catches_a_broken_ssd(oms_dir, oms, tmp_path):
-    """Negative control: an SSD Connector of kind "sideways" (not in the schema) is reported
-    by the command line's check, and by the Python package's (a UserWarning)."""
+def broken_ssd(ssp: Path, dst: Path) -> Path:
+    """ClosedLoop.ssp whose System has an attribute "sideways" (not in the SSP 1.0 schema)."""
+
+    def edit(name, data):
+        if name != "SystemStructure.ssd":
+            return data
+        return data.replace(
+            b'<ssd:System name="ClosedLoop">', b'<ssd:System name="ClosedLoop" sideways="1">', 1
+        )
+
+    return rezipped(ssp, dst, edit)
+
+
+def test_omsimulator_check_of_the_ssp_is_clean(oms, tmp_path):
+    """The Python package's import of ClosedLoop.ssp checks each SSD against the SSP 1.0
+    schema (lxml) and warns (UserWarning) where it fails: no warning; the same SSD with an
+    attribute the schema does not allow is reported (the negative control)."""
+    import warnings
+
     ssp = Path(fmu_of(paths.ssp_file))
-    broken = rezipped(
-        ssp,
-        tmp_path / "Broken.ssp",
-        lambda n, d: (
-            d.replace(b'kind="input"', b'kind="sideways"', 1) if n == "SystemStructure.ssd" else d
-        ),
-    )
-    r, cmd, _ = run_cli(oms_dir, tmp_path, broken, "--stopTime=0.01", "--resultFile=check.csv")
-    assert re.search(r"^(?:.*\| )?warning: .*SystemStructure\.ssd.*sideways", r.stdout, re.M), (
-        r.stdout
-    )
-    with pytest.warns(UserWarning, match="SystemStructureDescription.xsd"):
-        oms.SSP(str(broken))
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        oms.SSP(str(ssp))
+    assert not [w for w in seen if issubclass(w.category, UserWarning)], [
+        str(w.message) for w in seen
+    ]
+    with pytest.warns(UserWarning, match=r"SystemStructureDescription\.xsd(.|\n)*sideways"):
+        oms.SSP(str(broken_ssd(ssp, tmp_path / "Broken.ssp")))
+
+
+def test_omsimulator_command_line_cannot_import_the_ssp(oms_dir, tmp_path):
+    """bin/OMSimulator ClosedLoop.ssp: this version's C importer (oms_importFile) needs the
+    system's type from OMSimulator's own SSD annotation; without it the import fails
+    ("Unable to add System") and the process aborts on the model it did not get.  The Python
+    package's SSP() imports the same file (a wc system), as the tests above do.  If this
+    fails, the command line imports it now: run it there too."""
+    r, _, _ = run_cli(oms_dir, tmp_path, fmu_of(paths.ssp_file), "--stopTime=0.01")
+    out = r.stdout + r.stderr
+    assert r.returncode != 0 and 'Unable to add System "ClosedLoop"' in out, out
