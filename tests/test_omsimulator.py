@@ -553,6 +553,7 @@ def run_ssp(oms, ssp: Path, t_end=T_END, tolerance=None, h=None):
     theta, omega, phi, F after each step."""
     project = oms.SSP(str(ssp))  # kept to the end: its folder holds the extracted FMUs
     model = project.instantiate()  # the model "model", system "root"
+    ok(oms.Capi.setResultFile("model", ""), "setResultFile")  # else model_res.mat in the cwd
     if tolerance is not None:
         model.setTolerance(tolerance)
     if h is not None:
@@ -638,6 +639,7 @@ def dependency_edges(oms, tmp_path, ssp: Path) -> dict[str, set[tuple[str, str]]
     project = oms.SSP(str(ssp))
     project.instantiate()
     try:
+        ok(oms.Capi.setResultFile("model", ""), "setResultFile")
         ok(oms.Capi.initialize("model"), "initialize")  # where the graphs are sorted
         lib = oms.Capi.obj
         lib.oms_exportDependencyGraphs.argtypes = [ctypes.c_char_p] * 4
