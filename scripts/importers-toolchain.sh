@@ -201,9 +201,9 @@ fi
 fmusim_ok && printf 'FMUSIM=%s\nFMU_REQUIRE_FMUSIM=1\n' "$fmusim"
 
 # ---- OMSimulator --------------------------------------------------------------------
-# Built by build-omsimulator.sh straight into its cached folder: the install's RUNPATHs
-# (bin/OMSimulator and the Python package's library) name that folder, so the product cannot
-# be moved there after a build elsewhere, as the others are. The folder is complete only with
+# Built by build-omsimulator.sh straight into its cached folder (CMAKE_INSTALL_PREFIX): the
+# product is a tree (bin/, lib/, share/, whose parts find each other by $ORIGIN RUNPATHs and
+# relative paths), installed where it is to stay rather than moved. The folder is complete only with
 # the stamp .complete, written after the build succeeded: a folder without it is an
 # interrupted build, removed and built again. A lock on <folder>.lock keeps a second run
 # (another clone's scripts/test) from removing a build under way; it waits for it instead.
