@@ -1,5 +1,5 @@
 """The FMUs and ClosedLoop.ssp under OMSimulator 3.0.0-111 (OpenModelica's co-simulation
-engine), through its command line (bin/OMSimulator running a Lua script, or an .fmu/.ssp file)
+engine), through its command line (bin/OMSimulator running a Lua script, an .fmu or an .ssp)
 and its Python package (OMSimulator: Capi, SSP).
 
 scripts/importers-toolchain.sh builds it from ../shared/thirdparty (build-omsimulator.sh) into
@@ -7,45 +7,44 @@ scripts/importers-toolchain.sh builds it from ../shared/thirdparty (build-omsimu
 install's lib/x86_64-linux-gnu/OMSimulator/ and is imported here from that path (importlib),
 with no sys.path edit.
 
-How OMSimulator runs (src/OMSimulatorLib/SystemWC.cpp, SystemSC.cpp), and so how the tests
-drive it: a "wc" system steps its Co-Simulation FMUs by the fixed step (time += step, so the
-tests step to the same sums: one step per stepUntil), then copies every connection in the
-order of its dependency graph, so the controller's F follows the pendulum's outputs at once:
-F on [t_k, t_k+1] = law(y(t_k)), the zero-order hold of pendulum_fmu.reference.zoh (no
-delay), as the project's own master.  An "sc" system integrates Model Exchange FMUs with
-SUNDIALS CVODE (BDF), created once at initialization and re-initialized only at an event the
-FMU reports; its step is min(t + maximum step, stop time).
+How OMSimulator runs (its src/OMSimulatorLib/SystemWC.cpp, SystemSC.cpp, read for these tests;
+docs/platforms.md has the quirks): a "wc" system steps its Co-Simulation FMUs by the fixed step,
+time += step, and stepUntil(t) steps while the time is below t (so the tests step to the same
+sums: one step per call), then copies every connection in the order of its dependency graph:
+the controller's F follows the pendulum's outputs at once, F on [t_k, t_k+1] = law(y(t_k)),
+the zero-order hold of pendulum_fmu.reference.zoh (no delay), as the project's own master.  It
+passes its tolerance (default 1e-4) to an FMI 2.0 FMU's fmi2SetupExperiment, so the tests set
+the pendulum's 1e-9.  An "sc" system integrates Model Exchange FMUs with SUNDIALS CVODE (BDF),
+created once at initialization and re-initialized only at an event the FMU reports.
 
 - test_omsimulator_cs_tutorial_matches_reference: the tutorial (F = 1000 N on the first 1 ms
   step, then 0, 10 s) through the command line, FMI 2.0 and 3.0, against the scipy reference:
-  max |dx|, |dtheta| < 1e-8 (issue 10's bound, as the other importers); and the same run
-  through the Python API is bit-identical to the command line's.
+  max |dx|, |dtheta| < 1e-8 (measured 3.7e-10); the Python API's run is bit-identical; without
+  a tolerance set the FMI 2.0 run is off by about 1e-3 (OMSimulator's 1e-4 reached the FMU).
 - test_omsimulator_me_free_motion_matches_reference: Model Exchange, FMI 2.0, CVODE: free
-  motion from theta = 2.5 rad, against the reference, converging with CVODE's tolerance.
-- test_omsimulator_refuses_fmi3_model_exchange: this version's sc system takes FMI 2.0 only
-  ("Unsupported FMI version: 3"; docs/platforms.md says so).
-- The pulse in Model Exchange (the investigation of issue 30, docs/platforms.md):
-  test_omsimulator_me_derivatives_follow_the_input: after the pulse is cleared, the FMU's
-  der(v) and der(omega) read through OMSimulator are the reference's accelerations at F = 0
-  (the FMU answers the input change at once); test_omsimulator_me_pulse_in_one_run_overruns_
-  the_edge: the same pulse set and cleared between stepUntil calls of one run is off by far
-  more than CVODE's error, by an amount that depends on the maximum step, because CVODE runs
-  past the edge with F = 1000 N and is not restarted there; test_omsimulator_me_pulse_
-  restarted_at_the_edge_matches_reference: run in two parts, the second started from the
-  first's state at 1 ms (a fresh CVODE), the pulse agrees with the reference to CVODE's error.
+  motion from theta = 2.5 rad against the reference, converging with CVODE's tolerance.
+- test_omsimulator_refuses_fmi3_model_exchange: "Unsupported FMI version: 3" in an sc system.
+- The pulse in Model Exchange (issue 30's investigation): test_omsimulator_me_derivatives_
+  follow_the_input: the FMU's der(v) and der(omega), read through OMSimulator right after F is
+  set, are the reference's accelerations at the new force; test_omsimulator_me_pulse_in_one_
+  run_overruns_the_edge: F set and cleared between stepUntil calls of one run lasts until the
+  end of CVODE's step across 1 ms (x(10) and theta(10) between the references of 1 ms and
+  1 ms + the maximum step); test_omsimulator_me_pulse_restarted_at_the_edge_matches_reference:
+  the right way, two runs with a fresh CVODE at the edge, agrees to CVODE's error.
 - test_omsimulator_ssp_matches_the_reference_of_its_coupling: ClosedLoop.ssp imported as it
   is (SSP(path).instantiate(): its parameter set applied, theta(0) = pi + 0.1), r = 0.2 from
-  1 s: caught and settled; the zero-order-hold reference to 1e-8; the own master to 1e-12.
-- test_omsimulator_algebraic_loop_is_the_initial_unknowns: the loop of size 2 OMSimulator
-  reports on import is in its initialization graph only, from the InitialUnknowns that list
-  no dependencies (FMI: then they depend on every known, F included); with the pendulum's
-  InitialUnknowns given their dependencies the loop is gone and the run is bit-identical.
-- test_omsimulator_logs_the_fmu_and_survives_a_refused_parameter: the FMU's log messages
-  arrive in OMSimulator's log; a refused parameter (M = -1) is reported there as an error,
-  and the process goes on (a second model then runs).
-- test_omsimulator_checks_are_clean (each FMU, the SSP) and test_omsimulator_check_catches_
-  a_broken_ssd (negative control): OMSimulator's import of each FMU and its schema check of
-  the SSD log no warning and no error; an SSD that breaks the schema is reported.
+  1 s: caught and settled; the zero-order-hold reference to 1e-8 and the one-step-delay one
+  off by O(h); the own master to the FMU's error at 1 ms and bit for bit at 1/1024 s.
+- test_omsimulator_algebraic_loop_is_the_initial_unknowns: the loop of size 2 it reports is in
+  its initialization graph only, from phi's InitialUnknown without dependencies (FMI 2.0: then
+  it depends on every known, F included); with the dependency given the loop is gone and the
+  run is bit-identical.
+- test_omsimulator_logs_the_fmu_and_survives_a_refused_parameter: the FMU's refusal of M = -1
+  arrives in OMSimulator's log as an error in the FMU's words; the process goes on.
+- test_omsimulator_checks_of_the_fmus_are_clean (the four FMUs, command line) and
+  test_omsimulator_check_of_the_ssp_is_clean (the SSD against the SSP schema, Python package,
+  with a broken SSD as negative control); test_omsimulator_command_line_cannot_import_the_ssp
+  pins that the command line's importer refuses an SSD without OMSimulator's annotation.
 
 OMSimulator missing skips with a loud reason; FMU_REQUIRE_OMSIMULATOR=1 turns the skip into a
 failure.
@@ -78,13 +77,11 @@ VERSION = "3.0.0-111"  # as pinned in scripts/importers-toolchain.sh
 H = 1e-3
 T_END = R.TUTORIAL_STOP
 EXACT = 1e-8  # issue 10: a run against the reference (of its own coupling)
-LIKE = 1e-12  # two masters with the same coupling
 PENDULUMS = {"2.0": paths.pendulum_fmu, "3.0": paths.pendulum_fmu3}
-ALL_FMUS = {
-    "InvertedPendulum 2.0": paths.pendulum_fmu,
-    "InvertedPendulum 3.0": paths.pendulum_fmu3,
-    "StateFeedback 2.0": paths.controller_fmu,
-    "StateFeedback 3.0": paths.controller_fmu3,
+#: the packaged FMUs by model and FMI version
+BUILT = {
+    "InvertedPendulum": PENDULUMS,
+    "StateFeedback": {"2.0": paths.controller_fmu, "3.0": paths.controller_fmu3},
 }
 STATES = ("x", "v", "theta", "omega")
 #: the pendulum's DefaultExperiment tolerance.  A wc system passes its own tolerance to every
@@ -770,12 +767,13 @@ def test_omsimulator_logs_the_fmu_and_survives_a_refused_parameter(oms_dir, tmp_
 WARNING_OR_ERROR = re.compile(r"^(?:.*\| )?(warning|error):", re.M)
 
 
-@pytest.mark.parametrize("name", list(ALL_FMUS))
-def test_omsimulator_checks_of_the_fmus_are_clean(oms_dir, tmp_path, name):
+@pytest.mark.parametrize("fmi", ["2.0", "3.0"])
+@pytest.mark.parametrize("model", list(BUILT))
+def test_omsimulator_checks_of_the_fmus_are_clean(oms_dir, tmp_path, model, fmi):
     """bin/OMSimulator X.fmu: its import (the model description, the model structure's
     outputs, derivatives and initial unknowns against the variables, the start values), then
     its DefaultExperiment for 0.01 s in Co-Simulation: no warning, no error."""
-    args = (fmu_of(ALL_FMUS[name]), "--mode=cs", "--stopTime=0.01", "--resultFile=check.csv")
+    args = (fmu_of(BUILT[model][fmi]), "--mode=cs", "--stopTime=0.01", "--resultFile=check.csv")
     r, cmd, _ = run_cli(oms_dir, tmp_path, *args)
     importers.assert_ran(cmd, r)
     out = r.stdout + r.stderr
