@@ -1,4 +1,16 @@
-//! The pieces of a model description, as `const`-constructible Rust values.
+//! The pieces of a model description, as `const`-constructible Rust values,
+//! shared by FMI 2.0 and FMI 3.0.
+
+/// A model's complete interface: its description and its variables.
+///
+/// The value reference of `variables[i]` is `i`.
+#[derive(Debug, Clone, Copy)]
+pub struct ModelDescription<'a> {
+    /// Everything but the variables.
+    pub info: &'a ModelInfo,
+    /// The variables, `time` first.
+    pub variables: &'a [ScalarVariable],
+}
 
 /// FMI 2.0 `causality` of a variable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

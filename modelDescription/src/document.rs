@@ -5,7 +5,7 @@
 //! the FMI 3.0 `instantiationToken`).
 
 use crate::ModelInfo;
-use crate::xml::{
+use crate::writer::{
     Xml, b, default_experiment, enumeration_items, log_categories, s, unit_definitions,
 };
 

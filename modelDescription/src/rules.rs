@@ -1,22 +1,10 @@
-//! The standard's rules on variable declarations (FMI 2.0, section 2.2.7).
+//! The rules FMI 2.0 (section 2.2.7) and FMI 3.0 (section 2.4.7) set
+//! alike on the declarations, each as one check that both versions' rules
+//! ([`crate::fmi2`], [`crate::fmi3`]) call.
 
 use std::collections::HashSet;
 
-use crate::{Causality, Initial, ModelDescription, ModelInfo, ScalarVariable, Type, Variability};
-
-/// Checks a model description against the standard's rules; the error lists
-/// every violation, one per line.
-pub fn check(md: &ModelDescription) -> Result<(), String> {
-    let mut problems = Vec::new();
-    model_identifier_problems(md.info, &mut problems);
-    independent_problems(md.variables.iter(), &mut problems);
-    let mut names = HashSet::new();
-    for v in md.variables {
-        name_problems(&mut names, v, &mut problems);
-        variable_problems(md, v, &mut problems);
-    }
-    verdict(md.info, problems)
-}
+use crate::{Causality, Initial, ModelInfo, ScalarVariable, Type, Variability};
 
 /// A C `modelIdentifier` (the same rule in FMI 2.0 and 3.0).
 pub(crate) fn model_identifier_problems(info: &ModelInfo, problems: &mut Vec<String>) {
@@ -66,25 +54,6 @@ pub(crate) fn verdict(info: &ModelInfo, mut problems: Vec<String>) -> Result<(),
     }
 }
 
-/// Every rule on one variable's declaration but the uniqueness of its name.
-fn variable_problems(md: &ModelDescription, v: &ScalarVariable, problems: &mut Vec<String>) {
-    let name = v.name;
-    if !combination_allowed(v.causality, v.variability) {
-        problems.push(format!(
-            "{name}: causality {:?} with variability {:?} is not allowed",
-            v.causality, v.variability
-        ));
-    }
-    if v.variability == Variability::Continuous && !matches!(v.ty, Type::Real { .. }) {
-        problems.push(format!("{name}: only Real variables can be continuous"));
-    }
-    initial_problems(v, false, problems);
-    start_problems(v, problems);
-    dependency_problems(md, v, problems);
-    derivative_problems(md, v, problems);
-    type_problems(v, md.info, problems);
-}
-
 /// Which `initial` values are allowed for this causality/variability;
 /// `exact_inputs`: an input may be `initial="exact"` (FMI 3.0; in FMI 2.0 it
 /// has no `initial`).
@@ -107,60 +76,6 @@ pub(crate) fn initial_problems(v: &ScalarVariable, exact_inputs: bool, problems:
         problems.push(format!(
             "{}: initial {initial:?} is not allowed for causality {:?}, variability {:?}",
             v.name, v.causality, v.variability
-        ));
-    }
-}
-
-/// Start values: required for exact/approx and inputs, forbidden otherwise.
-fn start_problems(v: &ScalarVariable, problems: &mut Vec<String>) {
-    let needs_start = v.causality == Causality::Input
-        || matches!(
-            v.effective_initial(),
-            Some(Initial::Exact | Initial::Approx)
-        );
-    if needs_start != v.ty.has_start() {
-        problems.push(format!(
-            "{}: a start value is {} here",
-            v.name,
-            if needs_start {
-                "required"
-            } else {
-                "not allowed"
-            }
-        ));
-    }
-}
-
-/// Declared dependencies name inputs or continuous states.
-fn dependency_problems(md: &ModelDescription, v: &ScalarVariable, problems: &mut Vec<String>) {
-    for n in v.dependencies.unwrap_or_default() {
-        let known = md.variables.iter().find(|k| k.name == *n);
-        let is_state = md.variables.iter().any(|d| d.derivative() == Some(n));
-        match known {
-            Some(k) if k.causality == Causality::Input || is_state => {}
-            _ => problems.push(format!(
-                "{}: dependency {n:?} is not an input or a continuous state",
-                v.name
-            )),
-        }
-    }
-}
-
-/// A derivative's state is a continuous Real.
-fn derivative_problems(md: &ModelDescription, v: &ScalarVariable, problems: &mut Vec<String>) {
-    let Some(state) = v.derivative() else {
-        return;
-    };
-    calculated_derivative_problems(v, v.effective_initial(), problems);
-    let ok = md.variables.iter().any(|s| {
-        s.name == state
-            && matches!(s.ty, Type::Real { .. })
-            && s.variability == Variability::Continuous
-    });
-    if !ok {
-        problems.push(format!(
-            "{}: derivative of {state:?}, which is not a continuous Real",
-            v.name
         ));
     }
 }
@@ -259,4 +174,19 @@ fn is_c_identifier(s: &str) -> bool {
         .next()
         .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
         && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
+
+/// Whether `v` is an initial unknown (the rule of FMI 2.0 and 3.0 alike):
+/// an output, or a state or state derivative (`continuous`), with `initial`
+/// approx or calculated, or a calculated parameter.
+pub(crate) fn is_initial_unknown(v: &ScalarVariable, continuous: bool) -> bool {
+    let approx_or_calculated = matches!(
+        v.effective_initial(),
+        Some(Initial::Approx | Initial::Calculated)
+    );
+    match v.causality {
+        Causality::Output => approx_or_calculated,
+        Causality::CalculatedParameter => true,
+        _ => continuous && approx_or_calculated,
+    }
 }

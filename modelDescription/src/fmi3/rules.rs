@@ -6,7 +6,7 @@
 
 use std::collections::HashSet;
 
-use super::{Float64Type, Fmi3Description, effective_initial};
+use super::description::{Float64Type, Fmi3Description, effective_initial};
 use crate::rules::{
     calculated_derivative_problems, combination_allowed, independent_problems, initial_problems,
     model_identifier_problems, name_problems, type_problems, verdict,

@@ -25,8 +25,8 @@
 //! models do not depend on time directly (FMI 2.0 counts it as a known
 //! too).
 
-use super::{Fmi3Description, effective_initial};
-use crate::structure::is_initial_unknown;
+use super::description::{Fmi3Description, effective_initial};
+use crate::rules::is_initial_unknown;
 use crate::{Causality, Initial, ScalarVariable, Variability};
 
 /// One entry of `<Output>`, `<ContinuousStateDerivative>`,

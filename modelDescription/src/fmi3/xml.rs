@@ -6,10 +6,10 @@
 
 use quick_xml::events::Event;
 
+use super::description::{Float64Type, Fmi3Description};
 use super::structure::{self, Unknown};
-use super::{Float64Type, Fmi3Description};
 use crate::document::{Standard, interface};
-use crate::xml::{Xml, b, f, opt, s, variable_attributes, with_dependencies};
+use crate::writer::{Xml, b, f, opt, s, variable_attributes, with_dependencies};
 use crate::{Causality, Fmi3CoSimulationCapabilities, ModelInfo, ScalarVariable, Type};
 
 /// The flags both FMI 3.0 interface elements have after

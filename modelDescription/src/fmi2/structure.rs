@@ -1,7 +1,8 @@
 //! `ModelStructure`, derived from the variables by the standard's rules
 //! (FMI 2.0, section 2.2.8), so it cannot be forgotten when a variable changes.
 
-use crate::{Causality, Initial, ModelDescription, ScalarVariable};
+use crate::rules::is_initial_unknown;
+use crate::{Causality, ModelDescription, ScalarVariable};
 
 /// One `Unknown` element.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -94,19 +95,4 @@ fn initial_unknowns(md: &ModelDescription, derivatives: &[Unknown]) -> Vec<Unkno
             dependencies: None,
         })
         .collect()
-}
-
-/// Whether `v` is an initial unknown (the rule of FMI 2.0 and 3.0 alike):
-/// an output, or a state or state derivative (`continuous`), with `initial`
-/// approx or calculated, or a calculated parameter.
-pub(crate) fn is_initial_unknown(v: &ScalarVariable, continuous: bool) -> bool {
-    let approx_or_calculated = matches!(
-        v.effective_initial(),
-        Some(Initial::Approx | Initial::Calculated)
-    );
-    match v.causality {
-        Causality::Output => approx_or_calculated,
-        Causality::CalculatedParameter => true,
-        _ => continuous && approx_or_calculated,
-    }
 }
