@@ -1,6 +1,6 @@
 //! The worst-case cost of a failing `fmi2DoStep` (issue 12's promise that no
 //! call hangs, with a figure): the hard regimes of `tests/test_stiff.py` and
-//! `tests/c_api_stepping.rs` whose step cannot be finished, through the
+//! `tests/c_api_fmi2_stepping.rs` whose step cannot be finished, through the
 //! exported C API. CPU time of this thread, best of several rounds; the
 //! integrator's work comes from the FMU's log at termination. Prints
 //! figures; asserts only that each step ends in `fmi2Discard`.
@@ -10,7 +10,7 @@
 use fmu_runtime::solver::MAX_STEPS_PER_CALL;
 use fmu_test_support::bench::{cpu_seconds, pin_to_one_cpu};
 use fmu_test_support::fmi2_functions;
-use fmu_test_support::harness::{
+use fmu_test_support::harness::fmi2::{
     Fmu, LoadedFmu, fmi2CoSimulation, fmi2LastSuccessfulTime, fmi2Status,
 };
 use inverted_pendulum::fmu::InvertedPendulum;
@@ -43,7 +43,7 @@ const CASES: [Case; 5] = [
         step: 1e4,
     },
     Case {
-        name: "rigid friction b = 1e6, tolerance 1e-6, one 10 s step (c_api_stepping)",
+        name: "rigid friction b = 1e6, tolerance 1e-6, one 10 s step (c_api_fmi2_stepping)",
         reals: &[("b", 1e6), ("v", 1.0)],
         solver: 1,
         tolerance: 1e-6,
@@ -57,7 +57,7 @@ const CASES: [Case; 5] = [
         step: 5.0,
     },
     Case {
-        name: "a cart alone (m = 0) under F = 1e15 N: the state diverges (c_api_stepping)",
+        name: "a cart alone (m = 0) under F = 1e15 N: the state diverges (c_api_fmi2_stepping)",
         reals: &[("m", 0.0), ("F", 1e15)],
         solver: 1,
         tolerance: 1e-9,

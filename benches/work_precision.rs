@@ -26,7 +26,7 @@ use std::f64::consts::{PI, TAU};
 
 use fmu_runtime::solver::{Dop853, Ode, Solver};
 use fmu_test_support::bench::{best_ns_per_item, pin_to_one_cpu};
-use fmu_test_support::harness::{Fmu, LoadedFmu, fmi2Status};
+use fmu_test_support::harness::fmi2::{Fmu, LoadedFmu, fmi2Status};
 use fmu_test_support::reference;
 use nalgebra::Vector4;
 

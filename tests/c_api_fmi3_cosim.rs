@@ -6,7 +6,7 @@
 //!   theta, with model.md's velocities after the pulse;
 //! - without Event Mode, early return or callback it is the FMI 2.0 FMU,
 //!   bit for bit (the same runtime; the FMI 2.0 FMU is checked against the
-//!   independent reference in `c_api_reference`);
+//!   independent reference in `c_api_fmi2_reference`);
 //! - the bound `phiMax` crossed inside a step: with early return the step
 //!   returns at the crossing, located where |phi| = phiMax (to 1e-9 rad) and
 //!   where the FMI 2.0 FMU stops; without it `terminateSimulation`; with
@@ -15,7 +15,7 @@
 //! - a step the integrator cannot finish is `fmi3Discard` with the FMU as
 //!   it was before the call, and a shorter step then goes through.
 
-mod common;
+mod common2;
 mod common3;
 
 use std::f64::consts::PI;
@@ -53,8 +53,8 @@ fn the_tutorial_matches_the_reference() {
 
 #[test]
 fn without_options_it_is_the_fmi2_fmu_bit_for_bit() {
-    use common::Pendulum;
-    let f2 = common::pendulum("fmi2");
+    use common2::Pendulum;
+    let f2 = common2::pendulum("fmi2");
     f2.init();
     let run2 = f2.pulse_run(0, STEPS);
     let f3 = pendulum3("fmi3");
@@ -104,8 +104,8 @@ fn until_the_bound(f: &Fmu3) -> (StepOutcome, f64) {
 
 /// Where the FMI 2.0 FMU stops on the same run (fmi2LastSuccessfulTime).
 fn fmi2_crossing() -> f64 {
-    use common::fmi2Status;
-    let f = common::pendulum("fmi2");
+    use common2::fmi2Status;
+    let f = common2::pendulum("fmi2");
     f.set(&["phiMax"], &[0.5]);
     f.init();
     f.set(&["F"], &[PULSE]);
@@ -115,7 +115,7 @@ fn fmi2_crossing() -> f64 {
     while f.do_step(t, 0.1) == fmi2Status::fmi2OK {
         t += 0.1;
     }
-    let (s, last) = f.real_status(common::fmi2LastSuccessfulTime);
+    let (s, last) = f.real_status(common2::fmi2LastSuccessfulTime);
     assert_eq!(s, fmi2Status::fmi2OK);
     last
 }

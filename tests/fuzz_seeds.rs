@@ -46,7 +46,7 @@ macro_rules! seed_tests {
 
 seed_tests! {
     deserialize_seeds: "deserialize" => fmu_fuzz::deser::run;
-    call_sequence_seeds: "call_sequence" => fmu_fuzz::calls::run;
+    call_sequence2_seeds: "call_sequence2" => fmu_fuzz::calls2::run;
     call_sequence3_seeds: "call_sequence3" => fmu_fuzz::calls3::run;
     state_fields_seeds: "state_fields" => fmu_fuzz::fields::run;
 }

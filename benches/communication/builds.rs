@@ -16,7 +16,8 @@ use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-use fmu_test_support::harness::{Fmi2Functions, LoadedFmu, SharedLibrary};
+use fmu_test_support::harness::SharedLibrary;
+use fmu_test_support::harness::fmi2::{Fmi2Functions, LoadedFmu};
 
 /// The last commit with the landing scheme (every step shortened to land on
 /// the communication point).

@@ -1,7 +1,7 @@
 //! The closed loop both benchmarks time: the pendulum and StateFeedback
 //! coupled through the C API, one communication step each per step.
 
-use fmu_test_support::harness::{Fmu, fmi2Status};
+use fmu_test_support::harness::fmi2::{Fmu, fmi2Status};
 
 /// Steps `pendulum` and `controller` together `steps` times by `h` (s) from
 /// t = 0: the pendulum's outputs to the controller, its F to the pendulum.

@@ -13,7 +13,7 @@ mod coupling;
 use std::f64::consts::{PI, TAU};
 
 use fmu_test_support::bench::{best_ns_per_item, pin_to_one_cpu};
-use fmu_test_support::harness::{Fmu, LoadedFmu, fmi2CoSimulation, fmi2Status};
+use fmu_test_support::harness::fmi2::{Fmu, LoadedFmu, fmi2CoSimulation, fmi2Status};
 use fmu_test_support::reference;
 
 use builds::{Baseline, Build};

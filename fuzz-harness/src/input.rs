@@ -1,5 +1,5 @@
 //! The byte reader and the argument decoders the call-sequence harnesses
-//! (`calls`, FMI 2.0, and `calls3`, FMI 3.0) share. The seeds in
+//! (`calls2`, FMI 2.0, and `calls3`, FMI 3.0) share. The seeds in
 //! seeds/call_sequence* are written in this encoding: a change to what a
 //! decoder reads changes what every checked-in seed means.
 

@@ -15,8 +15,8 @@ use std::sync::LazyLock;
 use fmi2Status::*;
 use fmu_test_support::fmi2_functions;
 pub use fmu_test_support::harness::blob::{CHECKSUM, HEADER, fnv1a, reseal};
-pub use fmu_test_support::harness::{Fmu, LoadedFmu, log, logger};
-pub use fmu_test_support::harness::{
+pub use fmu_test_support::harness::fmi2::{Fmu, LoadedFmu, log, logger};
+pub use fmu_test_support::harness::fmi2::{
     fmi2Boolean, fmi2CoSimulation, fmi2Component, fmi2EventInfo, fmi2FMUstate, fmi2False,
     fmi2ModelExchange, fmi2Status, fmi2String, fmi2True, fmi2ValueReference,
 };
@@ -164,7 +164,7 @@ pub fn fresh_header() -> [u8; 26] {
     })
 }
 
-pub mod calls;
+pub mod calls2;
 pub mod calls3;
 pub mod deser;
 pub mod fields;

@@ -1,8 +1,8 @@
 //! Writes the checked-in seed corpus: `cargo run --example make_seeds` (from
-//! fuzz/) rewrites seeds/deserialize/*, seeds/call_sequence/*,
+//! fuzz/) rewrites seeds/deserialize/*, seeds/call_sequence2/*,
 //! seeds/call_sequence3/* and seeds/state_fields/*.
 
-use fmu_fuzz::calls::Op;
+use fmu_fuzz::calls2::Op;
 use fmu_fuzz::calls3::{self, Op as Op3, vr3};
 use fmu_fuzz::*;
 use std::path::Path;
@@ -62,8 +62,8 @@ fn main() {
             );
         }
     }
-    // call_sequence: a few well-formed runs as op bytes.
-    let c = root.join("call_sequence");
+    // call_sequence2: a few well-formed runs as op bytes.
+    let c = root.join("call_sequence2");
     let op = |o: Op| o as u8;
     // CS: setup, init, a few steps, state round trip, reset.
     let cs = [

@@ -1,7 +1,7 @@
 /* The tests' fmi2CallbackLogger, in C because it is C-variadic (stable Rust
  * cannot define a variadic function): it formats the message with vsnprintf,
  * as a printf-formatting importer does, and hands the text to the Rust side
- * (fmu_test_support_record in harness/log.rs), which records it. */
+ * (fmu_test_support_record in harness/fmi2/log.rs), which records it. */
 
 #include <stdarg.h>
 #include <stdio.h>

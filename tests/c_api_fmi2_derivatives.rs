@@ -7,12 +7,12 @@
 //! reference`, Cramer's rule), with the input as a continuous function of
 //! time; and central differences in time of the FMU's own first derivatives.
 
-mod common;
+mod common2;
 
 use std::f64::consts::PI;
 use std::ptr;
 
-use common::*;
+use common2::*;
 use fmi2Status::*;
 
 use reference::{TUTORIAL, force_gain, phi, rhs};

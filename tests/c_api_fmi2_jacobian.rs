@@ -17,12 +17,12 @@
 //!   modelDescription.xml (as the harness reads it) cover every nonzero
 //!   partial.
 
-mod common;
+mod common2;
 
 use std::f64::consts::PI;
 use std::ptr;
 
-use common::*;
+use common2::*;
 use fmi2Status::*;
 use reference::{Params, TUTORIAL, jacobian_by_differences, linear_model, rhs};
 

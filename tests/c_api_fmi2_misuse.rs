@@ -6,14 +6,14 @@
 //!   the instance stays usable as this runtime documents),
 //! - leave the instance unchanged: its serialized FMU state equals that of a
 //!   twin that never saw the bad call, and a valid continuation is
-//!   bit-identical to the twin's (`common::Refusal`).
+//!   bit-identical to the twin's (`common2::Refusal`).
 
-mod common;
+mod common2;
 
 use std::ffi::{CStr, c_char};
 use std::ptr;
 
-use common::*;
+use common2::*;
 use fmi2Status::*;
 
 /// Where the bad call happens, and how a valid run continues from there.
@@ -325,7 +325,7 @@ fn calls_out_of_order_are_refused() {
 }
 
 /// The functions whose capability flag says `false`. (fmi2GetDirectionalDerivative
-/// is supported since `providesDirectionalDerivative="true"`: see c_api_jacobian.)
+/// is supported since `providesDirectionalDerivative="true"`: see c_api_fmi2_jacobian.)
 #[test]
 fn unsupported_functions_are_refused() {
     let rows: [Row; 1] = [("CancelStep", STEPPING, None, raw!(fmi2CancelStep()))];

@@ -1,12 +1,15 @@
-//! The pendulum's layer over the shared harness (`fmu_test_support::harness`)
-//! for the `c_api_*` integration tests: `InvertedPendulum.fmu` loaded as an
-//! importer loads it (its exported functions and its model description),
-//! and the tutorial's pulse experiment.
+//! The pendulum's layer over the FMI 2.0 harness
+//! (`fmu_test_support::harness::fmi2`) for the `c_api_fmi2_*` integration
+//! tests (and the FMI 2.0 side of `c_api_fmi3_cosim`):
+//! `InvertedPendulum.fmu` loaded as an importer loads it (its exported
+//! functions and its model description), and the tutorial's pulse
+//! experiment.
 #![allow(dead_code, unused_imports)] // each test binary uses a different subset
 
 use std::sync::LazyLock;
 
-pub use fmu_test_support::harness::*;
+pub use fmu_test_support::harness::fmi2::*;
+pub use fmu_test_support::harness::{Rng, blob, check_each};
 pub use fmu_test_support::reference::{self, PULSE, PULSE_END, STEP as H};
 pub use inverted_pendulum::fmi2_api as api;
 

@@ -5,7 +5,7 @@
 
 use std::collections::HashMap;
 
-use super::xml;
+use crate::harness::xml;
 
 /// One `ScalarVariable`.
 #[derive(Debug, Clone, PartialEq)]
@@ -26,7 +26,7 @@ impl ScalarVariable {
     }
 }
 
-pub use super::xml::Unknown;
+pub use crate::harness::xml::Unknown;
 
 /// What the tests read of a model description.
 #[derive(Debug, Clone, Default)]

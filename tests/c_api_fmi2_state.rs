@@ -2,12 +2,12 @@
 //! a second instance), refusal of corrupt blobs without any effect, reuse of
 //! an existing state, and FreeFMUstate.
 
-mod common;
+mod common2;
 
 use std::ptr;
 
 use blob::{HEADER, fnv1a, reseal};
-use common::*;
+use common2::*;
 use fmi2Status::*;
 
 /// 2 s and 4 s, in communication steps.

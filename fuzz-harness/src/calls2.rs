@@ -1,4 +1,4 @@
-//! `call_sequence`: the input bytes as a sequence of FMI calls with
+//! `call_sequence2`: the input bytes as a sequence of FMI 2.0 calls with
 //! arguments against one instance.
 //!
 //! Byte 0: bit 0 Model Exchange, bit 1 a NULL logger, bit 2 loggingOn.

@@ -6,7 +6,7 @@ use std::ffi::c_int;
 
 use fmu_runtime::c_types::*;
 
-use super::function_table::function_table;
+use crate::harness::function_table::function_table;
 
 /// `fmi2Get<T>` and `fmi2Set<T>` of the values of type `T`.
 type Get<T> =
@@ -14,7 +14,7 @@ type Get<T> =
 type Set<T> =
     unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, size_t, *const T) -> fmi2Status;
 
-function_table! { $; Fmi2Functions, fmi2_functions, harness::Fmi2Functions, "2";
+function_table! { $; Fmi2Functions, fmi2_functions, harness::fmi2::Fmi2Functions, "2";
     fmi2GetTypesPlatform: fn() -> fmi2String;
     fmi2GetVersion: fn() -> fmi2String;
     fmi2SetDebugLogging: fn(fmi2Component, fmi2Boolean, size_t, *const fmi2String) -> fmi2Status;

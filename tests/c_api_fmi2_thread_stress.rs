@@ -11,7 +11,7 @@
 //! equal, bit for bit, that of the same instance stepped alone on the main
 //! thread.
 
-mod common;
+mod common2;
 
 use std::collections::VecDeque;
 use std::f64::consts::PI;
@@ -19,7 +19,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
-use common::*;
+use common2::*;
 use fmi2Status::*;
 
 const INSTANCES: usize = 64;

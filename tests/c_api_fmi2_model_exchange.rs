@@ -10,11 +10,11 @@
 //! unchanged), Terminate from both ME modes, and FMU states, within ME and
 //! across the interfaces.
 
-mod common;
+mod common2;
 
 use std::ptr;
 
-use common::*;
+use common2::*;
 use fmi2Status::*;
 
 /// The importer's RK4 step, s (an integer number of them per millisecond).
@@ -370,7 +370,7 @@ impl Phase for Me {
 type Call = (&'static str, fn(&Fmu) -> fmi2Status);
 
 /// Every `(label, phase, call)` must be refused with fmi2Error (see
-/// `common::Refusal`).
+/// `common2::Refusal`).
 fn check_all(cases: &[(&'static str, Me, Call)]) {
     let cases: Vec<_> = cases
         .iter()

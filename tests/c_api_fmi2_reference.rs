@@ -5,9 +5,9 @@
 //! communication step; its own accuracy is checked by Richardson's estimate
 //! there. Nothing of `inverted_pendulum::pendulum` or `::solver` is used.
 
-mod common;
+mod common2;
 
-use common::*;
+use common2::*;
 use fmi2Status::*;
 
 const STEPS: usize = 2000;

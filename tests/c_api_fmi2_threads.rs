@@ -3,9 +3,9 @@
 //! they give stepped one by one, and interleaving two instances in one
 //! thread changes neither.
 
-mod common;
+mod common2;
 
-use common::*;
+use common2::*;
 use fmi2Status::*;
 
 const INSTANCES: usize = 16;

@@ -5,12 +5,12 @@
 //! says why; the bound is located inside a step; a step that cannot be
 //! finished ends after a bounded amount of work, saying why.
 
-mod common;
+mod common2;
 
 use std::f64::consts::PI;
 use std::ptr;
 
-use common::*;
+use common2::*;
 use fmu_runtime::c_types::fmi2FMUstate;
 use fmu_runtime::c_types::fmi2Status::*;
 

@@ -9,13 +9,13 @@
 //! so everything it allocates is counted. This binary also holds a single
 //! #[test], so no other test runs meanwhile.
 
-mod common;
+mod common2;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use common::*;
+use common2::*;
 use fmi2Status::*;
 
 /// Counts allocations (alloc, alloc_zeroed, realloc) on threads that

@@ -6,9 +6,9 @@
 //! instances alive at once; and a memory-flatness check over 10,000
 //! instance lifecycles.
 
-mod common;
+mod common2;
 
-use common::*;
+use common2::*;
 use fmi2Status::*;
 use std::ptr;
 
