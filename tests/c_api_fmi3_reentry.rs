@@ -5,8 +5,11 @@
 //! FMI 3.0.2 (4.2.1, Intermediate Update Mode) allows there only
 //! `fmi3Get{VariableType}` and `fmi3GetOutputDerivatives` of the registered
 //! intermediate variables and `fmi3Set{VariableType}` of intermediate
-//! inputs (this FMU has none); a call of a type without variables that names
-//! none is empty and succeeds. Everything else is refused with fmi3Error,
+//! inputs (this FMU has none); a getter, or a setter of a type without
+//! variables, that names none is empty and succeeds (the setters of Int32
+//! and Int64, which the runtime serves, are refused even empty). Each value
+//! call refused inside is accepted outside the callback, so the refusal is
+//! the re-entrancy rule's. Everything else is refused with fmi3Error,
 //! and a refused call changes nothing: the next call inside gets the same
 //! answer, the instance is never freed or reset under the running step,
 //! and the step then ends with fmi3Error with the FMU as before the step,
@@ -16,7 +19,7 @@
 mod common3;
 
 use std::ptr::{null, null_mut};
-use std::sync::{Arc, LazyLock, Mutex};
+use std::sync::{Arc, LazyLock, Mutex, OnceLock};
 
 use common3::*;
 use fmi3Status::*;
@@ -25,11 +28,19 @@ fn api() -> &'static Fmi3Functions {
     &PENDULUM3.functions
 }
 
-/// The registered intermediate variable, and an input, which is not.
+/// The registered intermediate variable, an input and an enumeration
+/// (Int64 in FMI 3.0) parameter, which are not. The pendulum has no Int32
+/// variable, and no Int64 one it can set in Step Mode: those calls are
+/// made empty (accepted), and the refusals of a variable's value inside are
+/// those of F and solver, which the same calls outside the callback accept
+/// (`refused_inside_but_accepted_outside`).
 static X: LazyLock<u32> = LazyLock::new(|| vr3("x"));
 static F: LazyLock<u32> = LazyLock::new(|| vr3("F"));
+static SOLVER: LazyLock<u32> = LazyLock::new(|| vr3("solver"));
 
-type Call = fn(fmi3Instance) -> fmi3Status;
+/// One call inside the callback: on the instance calling back, with the
+/// instance's environment (its log) to read what a call without status did.
+type Call = fn(fmi3Instance, &Env3) -> fmi3Status;
 
 /// What Intermediate Update Mode accepts.
 const ACCEPTED: &[&str] = &[
@@ -37,6 +48,7 @@ const ACCEPTED: &[&str] = &[
     "fmi3GetOutputDerivatives(x)",
     "fmi3GetFloat32()",
     "fmi3GetInt8()",
+    "fmi3GetInt32()",
     "fmi3GetBoolean()",
     "fmi3GetString()",
     "fmi3GetBinary()",
@@ -64,7 +76,7 @@ const ACCEPTED: &[&str] = &[
 fn matrix() -> Vec<(&'static str, Call)> {
     macro_rules! empty_get {
         ($name:literal, $f:ident, $t:ty) => {
-            ($name, |c| unsafe {
+            ($name, |c, _| unsafe {
                 let mut v: [$t; 0] = [];
                 (api().$f)(c, null(), 0, v.as_mut_ptr(), 0)
             })
@@ -72,32 +84,32 @@ fn matrix() -> Vec<(&'static str, Call)> {
     }
     macro_rules! empty_set {
         ($name:literal, $f:ident) => {
-            ($name, |c| unsafe { (api().$f)(c, null(), 0, null(), 0) })
+            ($name, |c, _| unsafe { (api().$f)(c, null(), 0, null(), 0) })
         };
     }
     // A Float64 array with room for the four states, `$n` of them asked for.
     macro_rules! into_states {
         ($name:literal, $f:ident, $n:literal) => {
-            ($name, |c| unsafe {
+            ($name, |c, _| unsafe {
                 let mut v = [0.0; 4];
                 (api().$f)(c, v.as_mut_ptr(), $n)
             })
         };
     }
     vec![
-        ("fmi3GetFloat64(x)", |c| unsafe {
+        ("fmi3GetFloat64(x)", |c, _| unsafe {
             let mut v = f64::NAN;
             (api().fmi3GetFloat64)(c, &*X, 1, &mut v, 1)
         }),
-        ("fmi3GetFloat64(F)", |c| unsafe {
+        ("fmi3GetFloat64(F)", |c, _| unsafe {
             let mut v = f64::NAN;
             (api().fmi3GetFloat64)(c, &*F, 1, &mut v, 1)
         }),
-        ("fmi3GetOutputDerivatives(x)", |c| unsafe {
+        ("fmi3GetOutputDerivatives(x)", |c, _| unsafe {
             let mut v = f64::NAN;
             (api().fmi3GetOutputDerivatives)(c, &*X, 1, &1, &mut v, 1)
         }),
-        ("fmi3SetFloat64(F)", |c| unsafe {
+        ("fmi3SetFloat64(F)", |c, _| unsafe {
             (api().fmi3SetFloat64)(c, &*F, 1, &1.0, 1)
         }),
         empty_get!("fmi3GetFloat32()", fmi3GetFloat32, f32),
@@ -117,96 +129,92 @@ fn matrix() -> Vec<(&'static str, Call)> {
         empty_set!("fmi3SetUInt64()", fmi3SetUInt64),
         empty_set!("fmi3SetBoolean()", fmi3SetBoolean),
         empty_set!("fmi3SetString()", fmi3SetString),
-        ("fmi3GetInt32(x)", |c| unsafe {
+        empty_get!("fmi3GetInt32()", fmi3GetInt32, i32),
+        ("fmi3GetInt64(solver)", |c, _| unsafe {
             let mut v = 0;
-            (api().fmi3GetInt32)(c, &*X, 1, &mut v, 1)
+            (api().fmi3GetInt64)(c, &*SOLVER, 1, &mut v, 1)
         }),
-        ("fmi3GetInt64(x)", |c| unsafe {
-            let mut v = 0;
-            (api().fmi3GetInt64)(c, &*X, 1, &mut v, 1)
-        }),
-        ("fmi3GetBinary()", |c| unsafe {
+        ("fmi3GetBinary()", |c, _| unsafe {
             (api().fmi3GetBinary)(c, null(), 0, null_mut(), null_mut(), 0)
         }),
         empty_set!("fmi3SetFloat32()", fmi3SetFloat32),
-        ("fmi3SetInt32(F)", |c| unsafe {
-            (api().fmi3SetInt32)(c, &*F, 1, &1, 1)
-        }),
-        ("fmi3SetInt64(F)", |c| unsafe {
-            (api().fmi3SetInt64)(c, &*F, 1, &1, 1)
-        }),
-        ("fmi3SetBinary()", |c| unsafe {
+        empty_set!("fmi3SetInt32()", fmi3SetInt32),
+        empty_set!("fmi3SetInt64()", fmi3SetInt64),
+        ("fmi3SetBinary()", |c, _| unsafe {
             (api().fmi3SetBinary)(c, null(), 0, null(), null(), 0)
         }),
-        ("fmi3SetDebugLogging", |c| unsafe {
+        ("fmi3SetDebugLogging", |c, _| unsafe {
             (api().fmi3SetDebugLogging)(c, fmi3True, 0, null())
         }),
-        ("fmi3EnterInitializationMode", |c| unsafe {
+        ("fmi3EnterInitializationMode", |c, _| unsafe {
             (api().fmi3EnterInitializationMode)(c, fmi3False, 0.0, 0.0, fmi3False, 0.0)
         }),
-        ("fmi3ExitInitializationMode", |c| unsafe {
+        ("fmi3ExitInitializationMode", |c, _| unsafe {
             (api().fmi3ExitInitializationMode)(c)
         }),
-        ("fmi3EnterEventMode", |c| unsafe {
+        ("fmi3EnterEventMode", |c, _| unsafe {
             (api().fmi3EnterEventMode)(c)
         }),
-        ("fmi3Terminate", |c| unsafe { (api().fmi3Terminate)(c) }),
-        ("fmi3Reset", |c| unsafe { (api().fmi3Reset)(c) }),
-        ("fmi3FreeInstance", |c| unsafe {
-            (api().fmi3FreeInstance)(c);
-            // No status: the instance must still be alive (checked after).
-            fmi3Error
+        ("fmi3Terminate", |c, _| unsafe { (api().fmi3Terminate)(c) }),
+        ("fmi3Reset", |c, _| unsafe { (api().fmi3Reset)(c) }),
+        ("fmi3FreeInstance", |c, env| {
+            // No status: the refusal is the message naming it (and the
+            // step's error, and the instance alive after: step_with).
+            let before = env.records().len();
+            // SAFETY: as above.
+            unsafe { (api().fmi3FreeInstance)(c) };
+            refusal_logged(&env.records()[before..], "fmi3FreeInstance")
         }),
-        ("fmi3GetFMUState", |c| unsafe {
+        ("fmi3GetFMUState", |c, _| unsafe {
             let mut st: fmi3FMUState = null_mut();
             let s = (api().fmi3GetFMUState)(c, &mut st);
             assert!(st.is_null(), "a refused fmi3GetFMUState made a state");
             s
         }),
-        ("fmi3SetFMUState", |c| unsafe {
+        ("fmi3SetFMUState", |c, _| unsafe {
             (api().fmi3SetFMUState)(c, null_mut())
         }),
-        ("fmi3FreeFMUState", |c| unsafe {
+        ("fmi3FreeFMUState", |c, _| unsafe {
             let mut st: fmi3FMUState = null_mut();
             (api().fmi3FreeFMUState)(c, &mut st)
         }),
-        ("fmi3SerializedFMUStateSize", |c| unsafe {
+        ("fmi3SerializedFMUStateSize", |c, _| unsafe {
             let mut n = 0;
             (api().fmi3SerializedFMUStateSize)(c, null_mut(), &mut n)
         }),
-        ("fmi3SerializeFMUState", |c| unsafe {
+        ("fmi3SerializeFMUState", |c, _| unsafe {
             (api().fmi3SerializeFMUState)(c, null_mut(), null_mut(), 0)
         }),
-        ("fmi3DeserializeFMUState", |c| unsafe {
+        ("fmi3DeserializeFMUState", |c, _| unsafe {
             let mut st: fmi3FMUState = null_mut();
             let b = [0u8; 8];
             (api().fmi3DeserializeFMUState)(c, b.as_ptr(), b.len(), &mut st)
         }),
-        ("fmi3GetDirectionalDerivative", |c| unsafe {
+        ("fmi3GetDirectionalDerivative", |c, _| unsafe {
             let mut v = f64::NAN;
             (api().fmi3GetDirectionalDerivative)(c, &*X, 1, &*X, 1, &1.0, 1, &mut v, 1)
         }),
-        ("fmi3GetAdjointDerivative", |c| unsafe {
+        ("fmi3GetAdjointDerivative", |c, _| unsafe {
             let mut v = f64::NAN;
             (api().fmi3GetAdjointDerivative)(c, &*X, 1, &*X, 1, &1.0, 1, &mut v, 1)
         }),
-        ("fmi3EnterConfigurationMode", |c| unsafe {
+        ("fmi3EnterConfigurationMode", |c, _| unsafe {
             (api().fmi3EnterConfigurationMode)(c)
         }),
-        ("fmi3ExitConfigurationMode", |c| unsafe {
+        ("fmi3ExitConfigurationMode", |c, _| unsafe {
             (api().fmi3ExitConfigurationMode)(c)
         }),
-        ("fmi3GetClock", |c| unsafe {
+        ("fmi3GetClock", |c, _| unsafe {
             (api().fmi3GetClock)(c, null(), 0, null_mut())
         }),
-        ("fmi3SetClock", |c| unsafe {
+        ("fmi3SetClock", |c, _| unsafe {
             (api().fmi3SetClock)(c, null(), 0, null())
         }),
-        ("fmi3GetNumberOfVariableDependencies", |c| unsafe {
+        ("fmi3GetNumberOfVariableDependencies", |c, _| unsafe {
             let mut n = 0;
             (api().fmi3GetNumberOfVariableDependencies)(c, *X, &mut n)
         }),
-        ("fmi3GetVariableDependencies", |c| unsafe {
+        ("fmi3GetVariableDependencies", |c, _| unsafe {
             (api().fmi3GetVariableDependencies)(
                 c,
                 *X,
@@ -217,46 +225,46 @@ fn matrix() -> Vec<(&'static str, Call)> {
                 0,
             )
         }),
-        ("fmi3GetIntervalDecimal", |c| unsafe {
+        ("fmi3GetIntervalDecimal", |c, _| unsafe {
             (api().fmi3GetIntervalDecimal)(c, null(), 0, null_mut(), null_mut())
         }),
-        ("fmi3GetIntervalFraction", |c| unsafe {
+        ("fmi3GetIntervalFraction", |c, _| unsafe {
             (api().fmi3GetIntervalFraction)(c, null(), 0, null_mut(), null_mut(), null_mut())
         }),
-        ("fmi3GetShiftDecimal", |c| unsafe {
+        ("fmi3GetShiftDecimal", |c, _| unsafe {
             (api().fmi3GetShiftDecimal)(c, null(), 0, null_mut())
         }),
-        ("fmi3GetShiftFraction", |c| unsafe {
+        ("fmi3GetShiftFraction", |c, _| unsafe {
             (api().fmi3GetShiftFraction)(c, null(), 0, null_mut(), null_mut())
         }),
-        ("fmi3SetIntervalDecimal", |c| unsafe {
+        ("fmi3SetIntervalDecimal", |c, _| unsafe {
             (api().fmi3SetIntervalDecimal)(c, null(), 0, null())
         }),
-        ("fmi3SetIntervalFraction", |c| unsafe {
+        ("fmi3SetIntervalFraction", |c, _| unsafe {
             (api().fmi3SetIntervalFraction)(c, null(), 0, null(), null())
         }),
-        ("fmi3SetShiftDecimal", |c| unsafe {
+        ("fmi3SetShiftDecimal", |c, _| unsafe {
             (api().fmi3SetShiftDecimal)(c, null(), 0, null())
         }),
-        ("fmi3SetShiftFraction", |c| unsafe {
+        ("fmi3SetShiftFraction", |c, _| unsafe {
             (api().fmi3SetShiftFraction)(c, null(), 0, null(), null())
         }),
-        ("fmi3EvaluateDiscreteStates", |c| unsafe {
+        ("fmi3EvaluateDiscreteStates", |c, _| unsafe {
             (api().fmi3EvaluateDiscreteStates)(c)
         }),
-        ("fmi3UpdateDiscreteStates", |c| unsafe {
+        ("fmi3UpdateDiscreteStates", |c, _| unsafe {
             let (mut a, mut b, mut d, mut e, mut f, mut t) = (0, 0, 0, 0, 0, 0.0);
             (api().fmi3UpdateDiscreteStates)(c, &mut a, &mut b, &mut d, &mut e, &mut f, &mut t)
         }),
-        ("fmi3EnterContinuousTimeMode", |c| unsafe {
+        ("fmi3EnterContinuousTimeMode", |c, _| unsafe {
             (api().fmi3EnterContinuousTimeMode)(c)
         }),
-        ("fmi3CompletedIntegratorStep", |c| unsafe {
+        ("fmi3CompletedIntegratorStep", |c, _| unsafe {
             let (mut e, mut t) = (0, 0);
             (api().fmi3CompletedIntegratorStep)(c, fmi3True, &mut e, &mut t)
         }),
-        ("fmi3SetTime", |c| unsafe { (api().fmi3SetTime)(c, 0.5) }),
-        ("fmi3SetContinuousStates", |c| unsafe {
+        ("fmi3SetTime", |c, _| unsafe { (api().fmi3SetTime)(c, 0.5) }),
+        ("fmi3SetContinuousStates", |c, _| unsafe {
             (api().fmi3SetContinuousStates)(c, [0.0; 4].as_ptr(), 4)
         }),
         into_states!(
@@ -271,25 +279,34 @@ fn matrix() -> Vec<(&'static str, Call)> {
             fmi3GetNominalsOfContinuousStates,
             4
         ),
-        ("fmi3GetNumberOfEventIndicators", |c| unsafe {
+        ("fmi3GetNumberOfEventIndicators", |c, _| unsafe {
             let mut n = 0;
             (api().fmi3GetNumberOfEventIndicators)(c, &mut n)
         }),
-        ("fmi3GetNumberOfContinuousStates", |c| unsafe {
+        ("fmi3GetNumberOfContinuousStates", |c, _| unsafe {
             let mut n = 0;
             (api().fmi3GetNumberOfContinuousStates)(c, &mut n)
         }),
-        ("fmi3EnterStepMode", |c| unsafe {
+        ("fmi3EnterStepMode", |c, _| unsafe {
             (api().fmi3EnterStepMode)(c)
         }),
-        ("fmi3DoStep", |c| unsafe {
+        ("fmi3DoStep", |c, _| unsafe {
             let (mut e, mut t, mut r, mut l) = (0, 0, 0, 0.0);
             (api().fmi3DoStep)(c, 0.0, 1e-3, fmi3False, &mut e, &mut t, &mut r, &mut l)
         }),
-        ("fmi3ActivateModelPartition", |c| unsafe {
+        ("fmi3ActivateModelPartition", |c, _| unsafe {
             (api().fmi3ActivateModelPartition)(c, 0, 0.0)
         }),
     ]
+}
+
+/// fmi3Error if `records` hold an Error message naming `function` (a
+/// refusal), else fmi3OK: the status of a call that returns none.
+fn refusal_logged(records: &[Record3], function: &str) -> fmi3Status {
+    let refused = records
+        .iter()
+        .any(|r| r.status == fmi3Error && r.message.contains(function));
+    if refused { fmi3Error } else { fmi3OK }
 }
 
 /// The statuses the calls inside the first intermediate update returned.
@@ -301,10 +318,18 @@ type Seen = Arc<Mutex<Option<Vec<fmi3Status>>>>;
 fn step_with(calls: Vec<Call>) -> (fmi3Status, Vec<fmi3Status>, bool) {
     let seen: Seen = Arc::default();
     let kept = Arc::clone(&seen);
+    // The instance's environment, known once instantiated (below).
+    let env: Arc<OnceLock<usize>> = Arc::default();
+    let env_inside = Arc::clone(&env);
     let mut calls = Some(calls);
     let on_update: OnUpdate = Box::new(move |c, _| {
         if let Some(calls) = calls.take() {
-            *kept.lock().unwrap() = Some(calls.iter().map(|call| call(c)).collect());
+            let addr = *env_inside
+                .get()
+                .expect("the environment is set before the step");
+            // SAFETY: the boxed `Env3` of `f` below, which outlives its step.
+            let env = unsafe { &*(addr as *const Env3) };
+            *kept.lock().unwrap() = Some(calls.iter().map(|call| call(c, env)).collect());
         }
         Reply::default()
     });
@@ -317,6 +342,8 @@ fn step_with(calls: Vec<Call>) -> (fmi3Status, Vec<fmi3Status>, bool) {
             ..CsOptions::default()
         },
     );
+    env.set(std::ptr::from_ref::<Env3>(&f.env) as usize)
+        .expect("set once");
     f.init();
     let before = f.serialize_now();
     let (status, _) = f.do_step(0.0, H);
@@ -331,7 +358,7 @@ fn step_with(calls: Vec<Call>) -> (fmi3Status, Vec<fmi3Status>, bool) {
 
 #[test]
 fn every_function_inside_the_intermediate_update() {
-    let refused: Call = |c| {
+    let refused: Call = |c, _| {
         let mut v = f64::NAN;
         // SAFETY: the live instance calling back; one value each.
         unsafe { (api().fmi3GetFloat64)(c, &*F, 1, &mut v, 1) }
@@ -361,16 +388,49 @@ fn every_function_inside_the_intermediate_update() {
     }
 }
 
-/// The matrix names every function of fmi3Functions.h that takes an
-/// instance: 75 less fmi3GetVersion and the three instantiate functions.
+/// The matrix names every function of the FMI 3.0 API that takes an
+/// instance, and nothing else: the harness's table of the 75 functions
+/// (written from `fmi3FunctionTypes.h`, its count checked against the
+/// standard's when it compiles, each name bound to the FMU's export by
+/// `fmi3_functions!`) less fmi3GetVersion and the three instantiate
+/// functions.
 #[test]
 fn the_matrix_covers_every_function() {
-    let m = matrix();
-    let mut names: Vec<&str> = m
+    let mut names: Vec<&str> = matrix()
         .iter()
         .map(|(n, _)| n.split('(').next().unwrap())
         .collect();
     names.sort_unstable();
     names.dedup();
-    assert_eq!(names.len(), 75 - 4, "{names:?}");
+    let mut api: Vec<&str> = Fmi3Functions::NAMES
+        .iter()
+        .copied()
+        .filter(|n| *n != "fmi3GetVersion" && !n.starts_with("fmi3Instantiate"))
+        .collect();
+    api.sort_unstable();
+    assert_eq!(api.len(), 75 - 4, "{api:?}");
+    assert_eq!(names, api, "the matrix against the API's functions");
+}
+
+/// The getters and setters the matrix sees refused inside the callback are
+/// refused for the re-entrancy rule only: outside the callback, in Step
+/// Mode, the same calls are accepted.
+#[test]
+fn refused_inside_but_accepted_outside() {
+    let f = pendulum3("reentry outside");
+    f.init();
+    let value_calls: Vec<(&str, Call)> = matrix()
+        .into_iter()
+        .filter(|(n, _)| n.contains('(') && !ACCEPTED.contains(n))
+        .collect();
+    let names: Vec<&str> = value_calls.iter().map(|(n, _)| *n).collect();
+    assert!(names.len() >= 3, "{names:?}");
+    for (name, call) in value_calls {
+        assert_eq!(
+            call(f.c, &f.env),
+            fmi3OK,
+            "{name} outside: {:?}",
+            f.records()
+        );
+    }
 }

@@ -30,6 +30,13 @@ macro_rules! function_table {
             /// How many functions the table holds.
             pub const COUNT: usize = size_of::<Self>() / size_of::<unsafe extern "C" fn()>();
 
+            /// The names of the functions, as the header spells them (the
+            /// getters and setters in pairs, after the other functions).
+            pub const NAMES: &'static [&'static str] = &[
+                $(stringify!($name),)*
+                $(stringify!($get), stringify!($set),)*
+            ];
+
             /// The functions a shared library exports, looked up by name
             /// as an importer does (`dlsym`); an error names the first
             /// one missing.
