@@ -446,8 +446,14 @@ fn finite(what: &str, values: &[f64]) {
 }
 
 pub fn run(data: &[u8]) {
+    replay(data);
+}
+
+/// [`run`], saying which calls were accepted and which refused.
+pub fn replay(data: &[u8]) -> Outcome {
+    let mut outcome = Outcome::default();
     let Some((&flags, rest)) = data.split_first() else {
-        return;
+        return outcome;
     };
     let interface = interface(flags);
     let mut s = Session {
@@ -467,6 +473,7 @@ pub fn run(data: &[u8]) {
         let Some(status) = status else {
             continue;
         };
+        outcome.record(format!("{op:?}"), status != fmi2Error);
         match status {
             fmi2Error => {
                 let after = s.f.snapshot();
@@ -488,4 +495,5 @@ pub fn run(data: &[u8]) {
             fmi2Fatal | fmi2Pending => panic!("call {n} {op:?} returned {status:?}"),
         }
     }
+    outcome
 }

@@ -30,9 +30,9 @@ pub use fmu_test_support::harness::blob::{HEADER, reseal};
 pub use fmu_test_support::harness::fmi3::*;
 use inverted_pendulum::fmu::InvertedPendulum;
 
-use crate::OUTPUTS;
 use crate::input::{Input, cptr, huge, mptr, opt};
 use crate::states::{self, Slots};
+use crate::{OUTPUTS, Outcome};
 
 /// `InvertedPendulum.fmu` as FMI 3.0, loaded as tests/common3 loads it.
 pub static PENDULUM3: LazyLock<LoadedFmu3> = LazyLock::new(|| {
@@ -946,11 +946,18 @@ fn instance(flags: u8) -> Option<Fmu3> {
 }
 
 pub fn run(data: &[u8]) {
+    replay(data);
+}
+
+/// [`run`], saying which calls were accepted and which refused.
+pub fn replay(data: &[u8]) -> Outcome {
+    let mut outcome = Outcome::default();
     let Some((&flags, rest)) = data.split_first() else {
-        return;
+        return outcome;
     };
     let Some(f) = instance(flags) else {
-        return;
+        outcome.record("instantiate", false);
+        return outcome;
     };
     let mut s = Session {
         f,
@@ -970,7 +977,9 @@ pub fn run(data: &[u8]) {
         let status = one(&mut s, op, &mut inp);
         s.assert_callbacks_sound(&what);
         if let Some(status) = status {
+            outcome.record(format!("{op:?}"), status != fmi3Error);
             after(&s, &what, status, before, slots_before);
         }
     }
+    outcome
 }

@@ -51,8 +51,14 @@ pub fn prepare(f: &Fmu, stage: u8) {
 }
 
 pub fn run(data: &[u8]) {
+    replay(data);
+}
+
+/// [`run`], saying whether the blob was accepted.
+pub fn replay(data: &[u8]) -> Outcome {
+    let mut outcome = Outcome::default();
     let Some((&flags, blob)) = data.split_first() else {
-        return;
+        return outcome;
     };
     let interface = interface(flags);
     let mut blob = blob.to_vec();
@@ -79,6 +85,7 @@ pub fn run(data: &[u8]) {
         before, after,
         "fmi2DeSerializeFMUstate ({s:?}) changed the instance"
     );
+    outcome.record("fmi2DeSerializeFMUstate", s != fmi2Error);
     match s {
         fmi2Error => {
             assert_eq!(
@@ -153,4 +160,5 @@ pub fn run(data: &[u8]) {
     // SAFETY: `st` is NULL or live.
     assert_eq!(unsafe { api::fmi2FreeFMUstate(f.c, &mut st) }, fmi2OK);
     f.assert_log_well_formed("fmi2DeSerializeFMUstate and what followed");
+    outcome
 }

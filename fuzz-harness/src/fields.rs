@@ -178,14 +178,21 @@ pub fn edit(blob: &mut [u8], field: Field, inp: &mut Input) {
 }
 
 pub fn run(data: &[u8]) {
+    replay(data);
+}
+
+/// [`run`], saying whether the state before the edits ("state") and the
+/// edited one ("edited state") were accepted.
+pub fn replay(data: &[u8]) -> Outcome {
+    let mut outcome = Outcome::default();
     let [flags, counts, rest @ ..] = data else {
-        return;
+        return outcome;
     };
     let (edits, steps) = (1 + (counts & 3) as usize, 1 + ((counts >> 2) & 3) as usize);
     let stage = (flags >> 2) & 3;
     let mut inp = Input::new(rest, 0);
-    if flags & 1 == 0 {
-        fmi2_case(flags & 2 != 0, stage, edits, steps, &mut inp);
+    let (base_accepted, accepted) = if flags & 1 == 0 {
+        fmi2_case(flags & 2 != 0, stage, edits, steps, &mut inp)
     } else {
         fmi3_case(
             flags & 2 != 0,
@@ -194,8 +201,11 @@ pub fn run(data: &[u8]) {
             edits,
             steps,
             &mut inp,
-        );
-    }
+        )
+    };
+    outcome.record("state", base_accepted);
+    outcome.record("edited state", accepted);
+    outcome
 }
 
 /// The edited blob (or None if the base state does not parse, which is a
@@ -211,7 +221,8 @@ fn edited(good: &[u8], edits: usize, inp: &mut Input) -> Vec<u8> {
     blob
 }
 
-fn fmi2_case(me: bool, stage: u8, edits: usize, steps: usize, inp: &mut Input) {
+/// Whether the state before the edits, and the edited one, were accepted.
+fn fmi2_case(me: bool, stage: u8, edits: usize, steps: usize, inp: &mut Input) -> (bool, bool) {
     let f = instance(
         if me {
             fmi2ModelExchange
@@ -223,6 +234,13 @@ fn fmi2_case(me: bool, stage: u8, edits: usize, steps: usize, inp: &mut Input) {
     );
     deser::prepare(&f, stage);
     let good = f.snapshot().expect("a live instance can be serialized");
+    let mut base: fmi2FMUstate = ptr::null_mut();
+    // SAFETY: `good` holds `good.len()` bytes; `base` is NULL, then live
+    // where accepted.
+    let base_accepted = unsafe {
+        let s = api::fmi2DeSerializeFMUstate(f.c, good.as_ptr().cast(), good.len(), &mut base);
+        s == fmi2OK && api::fmi2FreeFMUstate(f.c, &mut base) == fmi2OK
+    };
     let blob = edited(&good, edits, inp);
     let mut st: fmi2FMUstate = ptr::null_mut();
     // SAFETY: `blob` holds `blob.len()` bytes; `st` is NULL.
@@ -250,6 +268,7 @@ fn fmi2_case(me: bool, stage: u8, edits: usize, steps: usize, inp: &mut Input) {
         other => panic!("fmi2DeSerializeFMUstate returned {other:?}"),
     }
     f.assert_log_well_formed("an edited state");
+    (base_accepted, s == fmi2OK)
 }
 
 /// One step: fmi2DoStep, or the Model Exchange equivalent (derivatives,
@@ -366,6 +385,7 @@ fn fmi3_instance(me: bool, stage: u8, event_mode_used: bool) -> Session {
     Session::new(f, me)
 }
 
+/// Whether the state before the edits, and the edited one, were accepted.
 fn fmi3_case(
     me: bool,
     stage: u8,
@@ -373,11 +393,18 @@ fn fmi3_case(
     edits: usize,
     steps: usize,
     inp: &mut Input,
-) {
+) -> (bool, bool) {
     let s = fmi3_instance(me, stage, event_mode_used);
     let a = &PENDULUM3.functions;
     let c = s.f.c;
     let good = s.snapshot().expect("a live instance can be serialized");
+    let mut base: fmi3FMUState = ptr::null_mut();
+    // SAFETY: `good` holds `good.len()` bytes; `base` is NULL, then live
+    // where accepted.
+    let base_accepted = unsafe {
+        let r = (a.fmi3DeserializeFMUState)(c, good.as_ptr(), good.len(), &mut base);
+        r == fmi3OK && (a.fmi3FreeFMUState)(c, &mut base) == fmi3OK
+    };
     let blob = edited(&good, edits, inp);
     let mut st: fmi3FMUState = ptr::null_mut();
     // SAFETY: `blob` holds `blob.len()` bytes; `st` is NULL.
@@ -406,6 +433,7 @@ fn fmi3_case(
         }
         other => panic!("fmi3DeserializeFMUState returned {other:?}"),
     }
+    (base_accepted, r == fmi3OK)
 }
 
 fn fmi3_step(s: &Session, what: &str) {

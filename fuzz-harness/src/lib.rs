@@ -164,6 +164,28 @@ pub fn fresh_header() -> [u8; 26] {
     })
 }
 
+/// What one run of a harness did, for the seed replay (tests/fuzz_seeds.rs)
+/// to check that a seed still does what it was written for: the calls that
+/// returned a status, accepted (OK, Warning, Discard) or refused (Error),
+/// each by its name (the opcode's, or the function's).
+#[derive(Debug, Default, Clone, PartialEq, Eq)]
+pub struct Outcome {
+    pub accepted: Vec<String>,
+    pub refused: Vec<String>,
+}
+
+impl Outcome {
+    /// Records `name`, accepted or not.
+    pub fn record(&mut self, name: impl Into<String>, accepted: bool) {
+        let list = if accepted {
+            &mut self.accepted
+        } else {
+            &mut self.refused
+        };
+        list.push(name.into());
+    }
+}
+
 pub mod calls2;
 pub mod calls3;
 pub mod deser;
