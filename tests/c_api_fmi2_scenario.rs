@@ -310,13 +310,11 @@ fn lifecycle(i: usize) {
 
 /// 10,000 instantiate/setup/init/step/free cycles leave the memory flat.
 /// (Not meaningful under a sanitizer or valgrind, which keep freed memory in
-/// quarantine; scripts/hardening skips it there.)
+/// quarantine: scripts/hardening skips it there by its exact name, and runs
+/// it alone, requiring that exactly this test ran.)
 #[test]
 #[cfg_attr(miri, ignore)]
 fn ten_thousand_lifecycles_leave_memory_flat() {
-    if std::env::var_os("HARDENING_SKIP_RSS").is_some() {
-        return;
-    }
     for i in 0..1000 {
         lifecycle(i);
     }
