@@ -110,8 +110,8 @@ macro_rules! seed_tests {
 }
 
 seed_tests! {
-    deserialize_seeds: "deserialize" => fmu_fuzz::deser::replay, valid_blob;
-    call_sequence2_seeds: "call_sequence2" => fmu_fuzz::calls2::replay, call_sequence;
-    call_sequence3_seeds: "call_sequence3" => fmu_fuzz::calls3::replay, call_sequence;
-    state_fields_seeds: "state_fields" => fmu_fuzz::fields::replay, state_fields;
+    deserialize_seeds: "deserialize" => fmu_fuzz::deser::run, valid_blob;
+    call_sequence2_seeds: "call_sequence2" => fmu_fuzz::calls2::run, call_sequence;
+    call_sequence3_seeds: "call_sequence3" => fmu_fuzz::calls3::run, call_sequence;
+    state_fields_seeds: "state_fields" => fmu_fuzz::fields::run, state_fields;
 }

@@ -945,12 +945,8 @@ fn instance(flags: u8) -> Option<Fmu3> {
     }
 }
 
-pub fn run(data: &[u8]) {
-    replay(data);
-}
-
-/// [`run`], saying which calls were accepted and which refused.
-pub fn replay(data: &[u8]) -> Outcome {
+/// One fuzz input; says which calls were accepted and which refused.
+pub fn run(data: &[u8]) -> Outcome {
     let mut outcome = Outcome::default();
     let Some((&flags, rest)) = data.split_first() else {
         return outcome;

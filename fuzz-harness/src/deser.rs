@@ -50,12 +50,8 @@ pub fn prepare(f: &Fmu, stage: u8) {
     }
 }
 
-pub fn run(data: &[u8]) {
-    replay(data);
-}
-
-/// [`run`], saying whether the blob was accepted.
-pub fn replay(data: &[u8]) -> Outcome {
+/// One fuzz input; says whether the blob was accepted.
+pub fn run(data: &[u8]) -> Outcome {
     let mut outcome = Outcome::default();
     let Some((&flags, blob)) = data.split_first() else {
         return outcome;

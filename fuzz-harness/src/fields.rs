@@ -177,13 +177,9 @@ pub fn edit(blob: &mut [u8], field: Field, inp: &mut Input) {
     }
 }
 
-pub fn run(data: &[u8]) {
-    replay(data);
-}
-
-/// [`run`], saying whether the state before the edits ("state") and the
-/// edited one ("edited state") were accepted.
-pub fn replay(data: &[u8]) -> Outcome {
+/// One fuzz input; says whether the state before the edits ("state") and
+/// the edited one ("edited state") were accepted.
+pub fn run(data: &[u8]) -> Outcome {
     let mut outcome = Outcome::default();
     let [flags, counts, rest @ ..] = data else {
         return outcome;

@@ -1,4 +1,6 @@
 #![no_main]
 use libfuzzer_sys::fuzz_target;
 
-fuzz_target!(|data: &[u8]| fmu_fuzz::calls2::run(data));
+fuzz_target!(|data: &[u8]| {
+    fmu_fuzz::calls2::run(data);
+});
