@@ -2,10 +2,20 @@
 //! library so the seed generator (`examples/make_seeds.rs`) shares the
 //! input encoding.
 //!
-//! Everything goes through the exported C API (`inverted_pendulum::fmi2_api`)
-//! exactly as an importer calls it. Pointers handed to the FMU are always
-//! NULL or valid for the count passed (anything else would be the caller's
-//! UB, not the FMU's), and FMU states passed back are always live ones.
+//! The two FMI versions side by side: [`calls2`] (target `call_sequence2`)
+//! and [`calls3`] (`call_sequence3`) turn the input into calls of the FMI
+//! 2.0 and FMI 3.0 API; [`deser`] (`deserialize`) is FMI 2.0's
+//! deserialization, [`fields`] (`state_fields`) edits the states of both.
+//! What they share: the input's decoders ([`input`]), the FMU states held
+//! ([`states`]), the [`Outcome`] of a run; this file also holds the FMI 2.0
+//! pendulum as the FMI 2.0 harnesses load it (calls3.rs holds the FMI 3.0
+//! one).
+//!
+//! Everything goes through the exported C API (`inverted_pendulum::fmi2_api`,
+//! `fmi3_api`) exactly as an importer calls it. Pointers handed to the FMU
+//! are always NULL or valid for the count passed (anything else would be
+//! the caller's UB, not the FMU's), and FMU states passed back are always
+//! live ones.
 
 #![allow(clippy::missing_safety_doc)]
 
