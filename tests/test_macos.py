@@ -13,8 +13,9 @@ with the linker and SDK stub that `scripts/macos-toolchain.sh --check` reports:
   hold one thin library each, byte for byte the slices of the FMI 2.0 library.
 - Every slice: a Mach-O dylib of its architecture; its exported symbols are exactly the
   functions the Linux library of the same FMU exports (read from binaries/linux64/<id>.so
-  with pyelftools: the 44 FMI 2.0 and 75 FMI 3.0 functions of InvertedPendulum), that is,
-  rustc's exported-symbols list was honoured; the install name is @rpath/<id>.dylib (not
+  with pyelftools), which are the standards' functions: FMI 2.0's 44 by name
+  (support.platforms.FMI2_FUNCTIONS) and FMI 3.0's 75 (the count of fmi3FunctionTypes.h);
+  that is, rustc's exported-symbols list was honoured; the install name is @rpath/<id>.dylib (not
   a build path); the minimum macOS is 11.0 on arm64 and at most 10.13 on x86_64; it loads
   only system libraries (/usr/lib/libSystem.B.dylib and its kin).
 - arm64 slices: an ad-hoc code signature (Apple Silicon loads nothing unsigned), whose
@@ -41,7 +42,7 @@ from elftools.elf.elffile import ELFFile
 
 from pendulum_fmu import paths
 from support import tools
-from support.platforms import IDENTIFIERS, LINUX_TARGET
+from support.platforms import FMI2_FUNCTIONS, IDENTIFIERS, LINUX_TARGET
 
 FLAG = "FMU_REQUIRE_MACOS"
 TARGETS = ("x86_64-apple-darwin", "aarch64-apple-darwin")
@@ -58,6 +59,8 @@ SYSTEM_LIBS = {
     "/usr/lib/libresolv.9.dylib",
 }
 TIMINGS: dict[str, float] = {}
+#: the functions fmi3FunctionTypes.h of FMI 3.0.2 declares, which every FMU here exports
+FMI3_FUNCTION_COUNT = 75
 
 
 def missing(reason: str):
@@ -211,6 +214,13 @@ def test_macos_binaries(fmu_dir, ident, tmp_path, figures):
     fmu2, fmu3 = fmu_dir / f"{ident}.fmu", fmu_dir / "fmi3" / f"{ident}.fmu"
     linux = linux_exports(member(fmu2, f"binaries/linux64/{ident}.so", tmp_path / "2"))
     assert linux and all(n.startswith(("fmi2", "fmi3")) for n in linux), sorted(linux)
+    # the standards' lists, not the build's: what the Mach-O slices must then export too
+    fmi2 = {n for n in linux if n.startswith("fmi2")}
+    assert fmi2 == set(FMI2_FUNCTIONS), (
+        f"linux64 FMI 2.0 exports: missing {sorted(set(FMI2_FUNCTIONS) - fmi2)}, "
+        f"extra {sorted(fmi2 - set(FMI2_FUNCTIONS))}"
+    )
+    assert len(linux - fmi2) == FMI3_FUNCTION_COUNT, f"{len(linux - fmi2)} FMI 3.0 exports"
     assert "binaries/aarch64-darwin/" not in " ".join(zipfile.ZipFile(fmu2).namelist())
 
     _fat, universal = slices(member(fmu2, f"binaries/darwin64/{ident}.dylib", tmp_path / "2"))
