@@ -21,9 +21,9 @@ pub use functions::Fmi2Functions;
 pub use log::{Log, LogRecord, callbacks, logger};
 pub use model_description::ModelDescription;
 
+use super::loaded::{Description, Loaded};
 use super::logged::{Logged, errors, experiment};
 use super::states;
-use super::{Description, Loaded};
 use fmi2Status::*;
 
 /// An FMU as an importer has it loaded: its functions and its model

@@ -19,8 +19,8 @@ pub use callbacks::{Env3, OnUpdate, Record3, Reply, Update, UpdateArgs};
 pub use functions::Fmi3Functions;
 pub use model_description::ModelDescription3;
 
+use super::loaded::{Description, Loaded};
 use super::logged::{Logged, errors, experiment};
-use super::{Description, Loaded};
 use fmi3Status::*;
 
 /// An FMU as an importer has it loaded: its functions and its FMI 3.0
