@@ -10,7 +10,8 @@
 use crate::logging::Logger;
 use crate::model::FmuModel;
 use crate::simulation::Simulation;
-use crate::simulation::values::{Phase, Scalar};
+use crate::model::Phase;
+use crate::simulation::values::Scalar;
 use crate::status::{CallResult, Refusal, Status};
 use crate::version::{Interface, State, Version};
 
@@ -124,7 +125,7 @@ impl<M: FmuModel, V: Version> Instance<M, V> {
         Ok(Status::Ok)
     }
 
-    /// `Set{Real,Integer,Float64,Int32}` (see [`Simulation::set`]).
+    /// `Set{Real,Integer,Float64,Int32}` (see `Simulation::set`).
     pub fn set<T: Scalar>(&mut self, vrs: &[u32], values: &[T]) -> CallResult {
         self.sim.set(self.phase(), vrs, values)?;
         Ok(Status::Ok)
@@ -151,8 +152,8 @@ impl<M: FmuModel, V: Version> Instance<M, V> {
         Ok(Status::Ok)
     }
 
-    /// `fmi2GetRealOutputDerivatives`: the time derivative of order
-    /// `orders[i]` of output `vrs[i]`.
+    /// `fmi2GetRealOutputDerivatives`, `fmi3GetOutputDerivatives`: the time
+    /// derivative of order `orders[i]` of output `vrs[i]`.
     pub fn get_output_derivatives(
         &self,
         vrs: &[u32],

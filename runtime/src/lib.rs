@@ -13,7 +13,7 @@
 //!   (re-exported from the model description crate with the declarations);
 //! - [`check_declarations`], [`scalar_variables`],
 //!   [`with_model_description`] and [`with_fmi3_model_description`] for its
-//!   tests, documentation and describe binary;
+//!   tests, documentation and describe example;
 //! - [`model_info!`] (the function [`model_info()`] without the package's
 //!   version and license) and [`NoStates`]: the defaults most models take;
 //! - [`export_fmi2!`] and [`export_fmi3!`] for its `cdylib`.
@@ -25,7 +25,7 @@
 //! [`model_info!`] and the trait's defaults give the rest (a model without
 //! states writes `type State = NoStates;` and no equations). The complete
 //! example, the Van der Pol oscillator of the Reference FMUs packaged by
-//! build-fmu, is `runtime/examples/vanderpol/src/lib.rs`; exponential decay
+//! build-fmu, is `models/vanderpol/src/lib.rs`; exponential decay
 //! in a few lines:
 //!
 //! ```
@@ -48,7 +48,7 @@
 //!     // Value references 1, 2, 3 (0 is time); partials by the states.
 //!     const VARIABLES: &'static [V] = &[
 //!         V::state::<0>(Sv::real("x", "the decaying quantity").start(1.0)),
-//!         V::calculated(Sv::real("der_x", "dx/dt").derivative_of("x"), |s| -s.k * s.x[0])
+//!         V::derivative::<0>(Sv::real("der(x)", "dx/dt").derivative_of("x"))
 //!             .with_partials(|s, d| d[0] = -s.k),
 //!         V::real(Sv::real("k", "rate").fixed_parameter().start(1.0), |s| s.k, Some(|s, v| s.k = v)),
 //!     ];
@@ -71,28 +71,35 @@
 //! fmu_runtime::export_fmi3!(Decay);
 //!
 //! fn main() {
-//!     // What the describe binary checks before it writes the XML.
+//!     // What the describe example checks before it writes the XML.
 //!     fmu_runtime::check_declarations::<Decay>().unwrap();
 //!     let xml = Decay::model_description_xml("2026-01-01T00:00:00Z");
-//!     assert!(xml.contains(r#"name="der_x""#));
+//!     assert!(xml.contains(r#"name="der(x)""#));
 //! }
 //! ```
 //!
 //! build-fmu packages every workspace package that has a
-//! `[package.metadata.fmu]` table, a `cdylib` and a `describe-<package>`
-//! binary (`fmu_describe::run`, with the feature `describe`).
+//! `[package.metadata.fmu]` table, a `cdylib` and an example
+//! `describe-<package>` (`fmu_describe::run`, with `fmu-describe` a
+//! dev-dependency).
 //!
-//! [`c_types`] are the C types of the FMI 2.0 headers, for importers
-//! written in Rust (this workspace's tests).
+//! [`c_types`] are the C types of the FMI headers, each version's under its
+//! name ([`c_types::fmi2`], [`c_types::fmi3`]), for importers written in
+//! Rust (this workspace's tests).
 //!
 //! Inside, from the inside out: the integrators ([`solver`]), the
 //! simulation both FMI versions share (the model, time, inputs that move
-//! over a step, the Co-Simulation step), the FMU-state format, and the FMI
-//! 2.0 layer: its state machine with the one table of allowed calls, the
-//! instance, the logger, the C boundary (panic barrier, pointer checks) and
-//! the `extern "C"` functions.
+//! over a step, the Co-Simulation step), the FMU-state format, then what
+//! the two versions' layers share (the instance, the logger, the C boundary
+//! with its panic barrier and pointer checks, the re-entrancy guard, the
+//! entry-point macros), and beside it one layer per version, FMI 2.0 and
+//! FMI 3.0 alike: its state machine with the one table of allowed calls,
+//! what its calls do to an instance, its log sink, its C types and its
+//! `extern "C"` functions.
 //!
-//! Choices where the standard leaves room, and what importers expect:
+//! Choices where the standard leaves room, and what importers expect (said
+//! here for FMI 2.0; where FMI 3.0 differs, its layer says so, and
+//! docs/fmi-behaviour.md has both):
 //!
 //! - A refused call (misuse, bad argument) returns `fmi2Error` with a log
 //!   message and leaves the instance as it was, so it stays usable; only an
@@ -108,9 +115,10 @@
 #![warn(missing_docs)]
 
 mod boundary;
-mod c_common;
+pub mod c_types;
 mod declarations;
 mod defaults;
+mod export;
 mod fmi2;
 mod fmi3;
 mod fmu_state;
@@ -131,9 +139,6 @@ pub use declarations::{
     check_declarations, scalar_variables, with_fmi3_model_description, with_model_description,
 };
 pub use defaults::{NoStates, model_info};
-pub use fmi2::c_types;
-/// The C types of the FMI 3.0 headers, for importers written in Rust.
-pub use fmi3::c_types as fmi3_c_types;
 pub use fmu_model_description::ModelInfo;
 pub use logging::LOG_CATEGORIES;
 pub use model::{Access, FmuModel, Variable};
@@ -220,11 +225,11 @@ pub mod capabilities {
     };
 }
 
-/// What [`export_fmi2!`] expands to calls of; not an API.
+/// What `export_fmi2!` and `export_fmi3!` expand to calls of; not an API.
 #[doc(hidden)]
 pub mod __private {
     pub use crate::logging::Sink;
-    pub use crate::simulation::values::Phase;
+    pub use crate::model::Phase;
     pub use crate::snapshot::MachineCode;
     pub use crate::version::{Belongs, Call, Interface, State, Version};
 
@@ -242,7 +247,6 @@ pub mod __private {
 
     pub mod fmi3 {
         pub use crate::boundary::*;
-        pub use crate::fmi3::c_types;
         pub use crate::fmi3::instance::co_simulation::{StepReport, do_step};
         pub use crate::fmi3::instance::{
             Common, Kind, Product, co_simulation_options, instantiate, refuse_scheduled_execution,

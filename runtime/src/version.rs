@@ -5,7 +5,7 @@
 use std::fmt;
 
 use crate::logging::Sink;
-use crate::simulation::values::Phase;
+use crate::model::Phase;
 use crate::snapshot::MachineCode;
 
 /// The interface an instance was instantiated for.
@@ -78,8 +78,8 @@ pub trait Version: Sized + 'static {
     const TERMINATED: Self::State;
     /// Entered after an internal error (a caught panic).
     const ERROR: Self::State;
-    /// The prefix of the C API's names ("fmi2"), for the call log's
-    /// `fmi2Error`.
+    /// The prefix of the C API's names ("fmi2", "fmi3"), for the call log's
+    /// `fmi2Error` or `fmi3Error`.
     const PREFIX: &'static str;
     /// What a state allows to be set.
     fn phase(state: Self::State) -> Phase;
@@ -104,7 +104,7 @@ pub trait Version: Sized + 'static {
 }
 
 /// One version's `MachineState` enum with its codes (also the snapshot's
-/// codes), [`MachineState::ALL`], the standard's names for messages, and its
+/// codes), `MachineState::ALL`, the standard's names for messages, and its
 /// [`MachineCode`]: the generic part of both versions' state machines. Each
 /// version lists its own states, which the standards define differently.
 macro_rules! machine_states {
@@ -198,8 +198,8 @@ macro_rules! version_states {
         const TERMINATED: MachineState = MachineState::Terminated;
         const ERROR: MachineState = MachineState::Error;
 
-        fn phase(state: MachineState) -> $crate::simulation::values::Phase {
-            use $crate::simulation::values::Phase;
+        fn phase(state: MachineState) -> $crate::model::Phase {
+            use $crate::model::Phase;
             match state {
                 MachineState::Instantiated => Phase::Instantiated,
                 MachineState::InitializationMode => Phase::Initialization,

@@ -25,7 +25,7 @@ pub use library::SharedLibrary;
 pub use loaded::{Description, Loaded};
 
 /// FMI 2.0's names also at the harness's root, for the one test not yet
-/// moved to [`fmi2`] (`controller/tests/c_api.rs`, which another change
+/// moved to [`fmi2`] (`models/state-feedback/tests/c_api.rs`, which another change
 /// moves): remove with that move.
 #[doc(hidden)]
 pub use fmi2::*;
