@@ -2,10 +2,20 @@
 //! library so the seed generator (`examples/make_seeds.rs`) shares the
 //! input encoding.
 //!
-//! Everything goes through the exported C API (`inverted_pendulum::fmi2_api`)
-//! exactly as an importer calls it. Pointers handed to the FMU are always
-//! NULL or valid for the count passed (anything else would be the caller's
-//! UB, not the FMU's), and FMU states passed back are always live ones.
+//! The two FMI versions side by side: [`calls2`] (target `call_sequence2`)
+//! and [`calls3`] (`call_sequence3`) turn the input into calls of the FMI
+//! 2.0 and FMI 3.0 API; [`deser`] (`deserialize`) is FMI 2.0's
+//! deserialization, [`fields`] (`state_fields`) edits the states of both.
+//! What they share: the input's decoders ([`input`]), the FMU states held
+//! ([`states`]), the [`Outcome`] of a run; this file also holds the FMI 2.0
+//! pendulum as the FMI 2.0 harnesses load it (calls3.rs holds the FMI 3.0
+//! one).
+//!
+//! Everything goes through the exported C API (`inverted_pendulum::fmi2_api`,
+//! `fmi3_api`) exactly as an importer calls it. Pointers handed to the FMU
+//! are always NULL or valid for the count passed (anything else would be
+//! the caller's UB, not the FMU's), and FMU states passed back are always
+//! live ones.
 
 #![allow(clippy::missing_safety_doc)]
 
@@ -15,8 +25,8 @@ use std::sync::LazyLock;
 use fmi2Status::*;
 use fmu_test_support::fmi2_functions;
 pub use fmu_test_support::harness::blob::{CHECKSUM, HEADER, fnv1a, reseal};
-pub use fmu_test_support::harness::{Fmu, LoadedFmu, log, logger};
-pub use fmu_test_support::harness::{
+pub use fmu_test_support::harness::fmi2::{Fmu, LoadedFmu, log, logger};
+pub use fmu_test_support::harness::fmi2::{
     fmi2Boolean, fmi2CoSimulation, fmi2Component, fmi2EventInfo, fmi2FMUstate, fmi2False,
     fmi2ModelExchange, fmi2Status, fmi2String, fmi2True, fmi2ValueReference,
 };
@@ -164,7 +174,29 @@ pub fn fresh_header() -> [u8; 26] {
     })
 }
 
-pub mod calls;
+/// What one run of a harness did, for the seed replay (tests/fuzz_seeds.rs)
+/// to check that a seed still does what it was written for: the calls that
+/// returned a status, accepted (OK, Warning, Discard) or refused (Error),
+/// each by its name (the opcode's, or the function's).
+#[derive(Debug, Default, Clone, PartialEq, Eq)]
+pub struct Outcome {
+    pub accepted: Vec<String>,
+    pub refused: Vec<String>,
+}
+
+impl Outcome {
+    /// Records `name`, accepted or not.
+    pub fn record(&mut self, name: impl Into<String>, accepted: bool) {
+        let list = if accepted {
+            &mut self.accepted
+        } else {
+            &mut self.refused
+        };
+        list.push(name.into());
+    }
+}
+
+pub mod calls2;
 pub mod calls3;
 pub mod deser;
 pub mod fields;

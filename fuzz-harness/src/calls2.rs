@@ -1,4 +1,4 @@
-//! `call_sequence`: the input bytes as a sequence of FMI calls with
+//! `call_sequence2`: the input bytes as a sequence of FMI 2.0 calls with
 //! arguments against one instance.
 //!
 //! Byte 0: bit 0 Model Exchange, bit 1 a NULL logger, bit 2 loggingOn.
@@ -445,9 +445,11 @@ fn finite(what: &str, values: &[f64]) {
     );
 }
 
-pub fn run(data: &[u8]) {
+/// One fuzz input; says which calls were accepted and which refused.
+pub fn run(data: &[u8]) -> Outcome {
+    let mut outcome = Outcome::default();
     let Some((&flags, rest)) = data.split_first() else {
-        return;
+        return outcome;
     };
     let interface = interface(flags);
     let mut s = Session {
@@ -467,6 +469,7 @@ pub fn run(data: &[u8]) {
         let Some(status) = status else {
             continue;
         };
+        outcome.record(format!("{op:?}"), status != fmi2Error);
         match status {
             fmi2Error => {
                 let after = s.f.snapshot();
@@ -488,4 +491,5 @@ pub fn run(data: &[u8]) {
             fmi2Fatal | fmi2Pending => panic!("call {n} {op:?} returned {status:?}"),
         }
     }
+    outcome
 }
