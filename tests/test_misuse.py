@@ -1,6 +1,6 @@
 """Misuse of the FMI API through fmpy on the packaged binary: a representative subset.
 
-The split: the Rust C-API tests (tests/c_api_misuse.rs, tests/c_api_model_exchange.rs) own
+The split: the Rust C-API tests (tests/c_api_fmi2_misuse.rs, tests/c_api_fmi2_model_exchange.rs) own
 the full matrix of misuse cases of both interfaces, each checked against a twin instance
 that never saw the bad call.  Here one case per kind of misuse (support.misuse:
 calls out of order, NULL pointers, NaN, unknown value references, variables the state does

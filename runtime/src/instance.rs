@@ -9,8 +9,8 @@
 
 use crate::logging::Logger;
 use crate::model::FmuModel;
-use crate::simulation::Simulation;
 use crate::model::Phase;
+use crate::simulation::Simulation;
 use crate::simulation::values::Scalar;
 use crate::status::{CallResult, Refusal, Status};
 use crate::version::{Interface, State, Version};

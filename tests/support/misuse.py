@@ -1,7 +1,7 @@
 """Misuse of the FMI API through fmpy on the packaged binary: one representative case per
 kind of misuse, of both interfaces, each run in its own process.
 
-The Rust C-API tests (tests/c_api_misuse.rs, tests/c_api_model_exchange.rs) own the full
+The Rust C-API tests (tests/c_api_fmi2_misuse.rs, tests/c_api_fmi2_model_exchange.rs) own the full
 matrix of misuse cases; these cases check that the packaged binary, loaded the way an
 importer loads it, behaves as those tests say: the expected status, a log message for every
 refused call, and an instance that goes on exactly as if the call had not been made.

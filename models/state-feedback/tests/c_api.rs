@@ -4,14 +4,15 @@
 //! misuse, and FMU states.
 //!
 //! The instance owner, the recording logger and the value-reference look-up
-//! are the shared harness's (`fmu_test_support::harness`).
+//! are the shared harness's (`fmu_test_support::harness::fmi2`).
 
 use std::ptr;
 use std::sync::LazyLock;
 
 use fmi2Status::*;
 use fmu_test_support::fmi2_functions;
-use fmu_test_support::harness::*;
+use fmu_test_support::harness::Rng;
+use fmu_test_support::harness::fmi2::*;
 use state_feedback::fmu::StateFeedback;
 
 /// `StateFeedback.fmu`, loaded.

@@ -23,9 +23,3 @@ mod xml;
 pub use cases::{Rng, check_each};
 pub use library::SharedLibrary;
 pub use loaded::{Description, Loaded};
-
-/// FMI 2.0's names also at the harness's root, for the one test not yet
-/// moved to [`fmi2`] (`models/state-feedback/tests/c_api.rs`, which another change
-/// moves): remove with that move.
-#[doc(hidden)]
-pub use fmi2::*;

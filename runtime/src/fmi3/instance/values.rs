@@ -9,8 +9,8 @@ use super::super::states::MachineState;
 use super::super::{Fmi3, Instance};
 use crate::declarations::{state_vrs, variable};
 use crate::model::FmuModel;
-use crate::simulation::Simulation;
 use crate::model::Phase;
+use crate::simulation::Simulation;
 use crate::status::{CallResult, Refusal, Status};
 
 /// The FMI 3.0 type of a Get/Set call that has variables here.
