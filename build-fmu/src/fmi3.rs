@@ -1,13 +1,13 @@
 //! The FMI 3.0 archives: the same binaries (each cdylib exports both APIs;
 //! their function names do not clash) with the FMI 3.0 model description,
 //! in `<out>/fmi3/<modelIdentifier>.fmu`, the libraries in the folders of
-//! FMI 3.0's platform tuples (FMI 3.0.2, 2.5.1.4.1) instead of FMI 2.0's
-//! `linux64`/`win64`. Adding a platform is a row in [`TUPLES`].
+//! FMI 3.0's platform tuples (FMI 3.0.2, 2.5.1.4.1), a folder per platform, so
+//! the single libraries. Adding a platform is a row in [`TUPLES`].
 
 use std::path::{Path, PathBuf};
 
 use crate::package::{self, Contents};
-use crate::platform::Platform;
+use crate::platform;
 
 /// The folder under the output folder that holds the FMI 3.0 FMUs.
 pub const FOLDER: &str = "fmi3";
@@ -34,17 +34,12 @@ fn fmi3_path(name: &str) -> &str {
 
 /// The platform tuple of the Rust target `triple`.
 pub fn tuple(triple: &str) -> Result<&'static str, String> {
-    TUPLES
-        .iter()
-        .find(|(t, _)| *t == triple)
-        .map(|(_, tuple)| *tuple)
-        .ok_or_else(|| {
-            let known: Vec<_> = TUPLES.iter().map(|(t, _)| *t).collect();
-            format!(
-                "no FMI 3.0 platform tuple is known for target {triple} (known: {})",
-                known.join(", ")
-            )
-        })
+    platform::lookup(TUPLES, triple, "FMI 3.0 platform tuple")
+}
+
+/// The folder that holds the FMI 3.0 FMUs: [`FOLDER`] in the output folder.
+pub fn dir(out_dir: &Path) -> PathBuf {
+    out_dir.join(FOLDER)
 }
 
 /// Writes `<out_dir>/fmi3/<modelIdentifier>.fmu` with the FMI 3.0 model
@@ -56,33 +51,18 @@ pub fn write(out_dir: &Path, xml: &str, contents: &Contents) -> Result<PathBuf, 
         extra,
         binaries,
     } = contents;
-    let dir = out_dir.join(FOLDER);
+    let dir = dir(out_dir);
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let platforms = binaries
-        .iter()
-        .map(|(p, _)| {
-            Ok(Platform {
-                fmi_folder: tuple(p.triple)?,
-                ..**p
-            })
-        })
-        .collect::<Result<Vec<_>, String>>()?;
-    let binaries: Vec<_> = platforms
-        .iter()
-        .zip(binaries)
-        .map(|(p, (_, lib))| (p, lib.clone()))
-        .collect();
-    let extra: Vec<_> = extra
-        .iter()
-        .map(|(name, bytes)| (fmi3_path(name).to_owned(), bytes.clone()))
-        .collect();
-    let path = dir.join(format!("{}.fmu", fmu.model_identifier));
     let contents = Contents {
         fmu,
-        extra,
-        binaries,
+        extra: extra
+            .iter()
+            .map(|(name, bytes)| (fmi3_path(name).to_owned(), bytes.clone()))
+            .collect(),
+        binaries: binaries.clone(),
     };
-    package::write_fmu(&path, xml, &contents)?;
+    let path = dir.join(format!("{}.fmu", fmu.model_identifier));
+    package::write_fmu(&path, xml, &contents, tuple)?;
     Ok(path)
 }
 

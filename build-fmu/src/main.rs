@@ -1,6 +1,6 @@
 //! `build-fmu`: builds each FMU's shared library and packages it with its
 //! `modelDescription.xml` and documentation into `target/fmu/<id>.fmu`
-//! (FMI 2.0) and `target/fmu/fmi3/<id>.fmu` (FMI 3.0, the same binary), then
+//! ([`fmi2`]) and `target/fmu/fmi3/<id>.fmu` ([`fmi3`], the same binary), then
 //! packs the closed-loop system (`systems/ClosedLoop/SystemStructure.ssd`
 //! with both FMUs) into `target/fmu/ClosedLoop.ssp`.
 //!
@@ -15,6 +15,7 @@
 //! table ([`workspace`]); adding a model adds no line here.
 
 mod cross_check;
+mod fmi2;
 mod fmi3;
 mod package;
 mod platform;
@@ -109,21 +110,18 @@ fn run() -> Result<(), String> {
         let contents = package::Contents {
             fmu,
             extra,
-            binaries: universal::merge_shared_folders(&target_dir, fmu, &binaries)?,
+            binaries,
         };
-        let path = out_dir.join(format!("{}.fmu", fmu.model_identifier));
-        package::write_fmu(&path, &xml, &contents)?;
+        let path = fmi2::write(&out_dir, &target_dir, &xml, &contents)?;
         println!("wrote {}", path.display());
         let xml3 = platform::describe(&root, fmu, &["xml3", &date])?;
-        // FMI 3.0: a folder per platform tuple, so the single libraries.
-        let contents3 = package::Contents {
-            binaries,
-            ..contents
-        };
-        let path3 = fmi3::write(&out_dir, &xml3, &contents3)?;
+        let path3 = fmi3::write(&out_dir, &xml3, &contents)?;
         println!("wrote {}", path3.display());
         if !reference.is_empty() {
-            let mut folders: Vec<&str> = platforms.iter().map(|p| p.fmi_folder).collect();
+            let mut folders = platforms
+                .iter()
+                .map(|p| fmi2::folder(p.triple))
+                .collect::<Result<Vec<_>, _>>()?;
             folders.sort_unstable();
             folders.dedup(); // the macOS platforms share darwin64
             cross_check::write(&out_dir, &fmu.model_identifier, &path, &folders, &reference)?;
@@ -132,7 +130,7 @@ fn run() -> Result<(), String> {
     }
     for (name, folder, fmus) in SYSTEMS {
         let path = out_dir.join(format!("{name}.ssp"));
-        package::write_ssp(&path, &root.join(folder), &out_dir, fmus)?;
+        package::write_ssp(&path, &root.join(folder), &fmi2::dir(&out_dir), fmus)?;
         println!("wrote {}", path.display());
     }
     Ok(())

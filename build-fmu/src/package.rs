@@ -1,5 +1,7 @@
-//! Writes the `.fmu` archive: a zip as FMI 2.0 section 2.3 requires
-//! (deflate only, no Zip64, forward slashes, `modelDescription.xml` at the root).
+//! What the two FMI versions' archives share: the `.fmu` archive, a zip as
+//! FMI 2.0 section 2.3 and FMI 3.0 section 2.5.1 require (deflate only, no
+//! Zip64, forward slashes, `modelDescription.xml` at the root), its
+//! `generationDateAndTime`, and the SSP archive.
 
 use std::fs::File;
 use std::io::Write;
@@ -47,13 +49,34 @@ pub struct Contents<'a> {
     pub binaries: Vec<(&'a Platform, PathBuf)>,
 }
 
-/// Writes the FMU archive `path` with `model_description` and `contents`.
-pub fn write_fmu(path: &Path, model_description: &str, contents: &Contents) -> Result<(), String> {
+/// Writes the FMU archive `path` with `model_description` and `contents`,
+/// each library in `binaries/<folder>/`, `folder` being the version's folder
+/// of a Rust target triple ([`fmi2::folder`](crate::fmi2::folder),
+/// [`fmi3::tuple`](crate::fmi3::tuple)).
+pub fn write_fmu(
+    path: &Path,
+    model_description: &str,
+    contents: &Contents,
+    folder: fn(&str) -> Result<&'static str, String>,
+) -> Result<(), String> {
     let Contents {
         fmu,
         extra,
         binaries,
     } = contents;
+    // Every folder known before the file is created.
+    let libraries = binaries
+        .iter()
+        .map(|(platform, lib)| {
+            let name = format!(
+                "binaries/{}/{}.{}",
+                folder(platform.triple)?,
+                fmu.model_identifier,
+                platform.extension
+            );
+            Ok((name, lib))
+        })
+        .collect::<Result<Vec<_>, String>>()?;
     let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
     let file = File::create(path).map_err(|e| err(&e))?;
     let mut zip = ZipWriter::new(file);
@@ -66,12 +89,8 @@ pub fn write_fmu(path: &Path, model_description: &str, contents: &Contents) -> R
         zip.write_all(bytes).map_err(|e| err(&e))
     };
     add("modelDescription.xml", model_description.as_bytes(), text)?;
-    for (platform, lib) in binaries {
+    for (name, lib) in libraries {
         let bytes = std::fs::read(lib).map_err(|e| format!("{}: {e}", lib.display()))?;
-        let name = format!(
-            "binaries/{}/{}.{}",
-            platform.fmi_folder, fmu.model_identifier, platform.extension
-        );
         add(&name, &bytes, text.unix_permissions(0o755))?;
     }
     for (name, bytes) in extra {

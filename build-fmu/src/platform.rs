@@ -1,17 +1,18 @@
-//! The platforms an FMU can carry a binary for. Adding one is a row in
-//! [`PLATFORMS`] (and the Rust target with its linker on the build machine).
+//! The platforms an FMU can carry a binary for, and the building of their
+//! libraries, the same for both FMI versions. Adding one is a row in
+//! [`PLATFORMS`], a row in each version's folder table
+//! ([`fmi2::FOLDERS`](crate::fmi2::FOLDERS), [`fmi3::TUPLES`](crate::fmi3::TUPLES)),
+//! and the Rust target with its linker on the build machine.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use crate::FmuSpec;
 
-/// One binary platform of FMI 2.0.
+/// One binary platform.
 pub struct Platform {
     /// Rust target triple.
     pub triple: &'static str,
-    /// The folder under `binaries/` (FMI 2.0, section 2.3).
-    pub fmi_folder: &'static str,
     /// Cargo's file name prefix and extension of a cdylib on that platform.
     pub lib_prefix: &'static str,
     pub extension: &'static str,
@@ -23,55 +24,37 @@ pub struct Platform {
 pub const PLATFORMS: &[Platform] = &[
     Platform {
         triple: "x86_64-unknown-linux-gnu",
-        fmi_folder: "linux64",
         lib_prefix: "lib",
         extension: "so",
         macos_min: None,
     },
     Platform {
         triple: "x86_64-pc-windows-gnu",
-        fmi_folder: "win64",
         lib_prefix: "",
         extension: "dll",
         macos_min: None,
     },
     Platform {
         triple: "x86_64-pc-windows-msvc",
-        fmi_folder: "win64",
         lib_prefix: "",
         extension: "dll",
         macos_min: None,
     },
     Platform {
         triple: "x86_64-apple-darwin",
-        fmi_folder: "darwin64",
         lib_prefix: "lib",
         extension: "dylib",
         // macOS 10.13 High Sierra (Rust's std runs on 10.12 and later).
         macos_min: Some("10.13"),
     },
-    // FMI 2.0.5 (section 2.3) defines linux64 and darwin64 as 64-bit x86 and
-    // names the FMI 3.0 platform tuples for every other platform, so aarch64
-    // Linux gets `aarch64-linux`. The FMI 2.0 loaders checked
-    // (fmpy 0.3.32, FMI Library 2.0.3 in the FMU Compliance Checker, rust-fmi
-    // 0.7 in fmi-sim) instead look in `linux64` on an aarch64 host, where a
-    // multi-platform FMU must keep its x86_64 library; FMPy's pending PR 884
-    // adds the tuple. fmpy users on aarch64 pass the library themselves:
-    // FMU2Slave(..., libraryPath=".../binaries/aarch64-linux/<id>.so").
     Platform {
         triple: "aarch64-unknown-linux-gnu",
-        fmi_folder: "aarch64-linux",
         lib_prefix: "lib",
         extension: "so",
         macos_min: None,
     },
-    // FMI 2.0 has no folder for Apple Silicon: like the Reference FMUs, the
-    // arm64 library goes into darwin64 beside the x86_64 one, both slices of one
-    // universal library (build-fmu merges the libraries of a shared folder), which
-    // macOS's dlopen picks the host's slice of. FMI 3.0 keeps aarch64-darwin.
     Platform {
         triple: "aarch64-apple-darwin",
-        fmi_folder: "darwin64",
         lib_prefix: "lib",
         extension: "dylib",
         // macOS 11 Big Sur: the first on Apple Silicon.
@@ -79,6 +62,27 @@ pub const PLATFORMS: &[Platform] = &[
     },
 ];
 
+/// The folder of `triple` in a version's `table` of (Rust target triple,
+/// folder under `binaries/`); `what` names the table's folders in the error.
+pub fn lookup(
+    table: &'static [(&str, &str)],
+    triple: &str,
+    what: &str,
+) -> Result<&'static str, String> {
+    table
+        .iter()
+        .find(|(t, _)| *t == triple)
+        .map(|(_, folder)| *folder)
+        .ok_or_else(|| {
+            let known: Vec<_> = table.iter().map(|(t, _)| *t).collect();
+            format!(
+                "no {what} is known for target {triple} (known: {})",
+                known.join(", ")
+            )
+        })
+}
+
+/// The platform of the Rust target `triple`.
 pub fn by_triple(triple: &str) -> Result<&'static Platform, String> {
     PLATFORMS
         .iter()
@@ -102,7 +106,7 @@ pub fn host() -> Result<&'static Platform, String> {
         ("aarch64", "macos") => "aarch64-apple-darwin",
         (arch, os) => {
             return Err(format!(
-                "no FMI 2.0 platform folder is known for {arch}-{os}; pass --target"
+                "no FMI platform is known for {arch}-{os}; pass --target"
             ));
         }
     };

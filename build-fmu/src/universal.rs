@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use fat_macho::FatWriter;
 
 use crate::FmuSpec;
+use crate::fmi2;
 use crate::platform::Platform;
 
 /// The FMI 2.0 binaries: `binaries` with those of a shared folder merged
@@ -17,18 +18,21 @@ pub fn merge_shared_folders<'a>(
     fmu: &FmuSpec,
     binaries: &[(&'a Platform, PathBuf)],
 ) -> Result<Vec<(&'a Platform, PathBuf)>, String> {
+    let folders = binaries
+        .iter()
+        .map(|(p, _)| fmi2::folder(p.triple))
+        .collect::<Result<Vec<_>, String>>()?;
     let mut merged: Vec<(&'a Platform, PathBuf)> = Vec::new();
     for (i, (platform, lib)) in binaries.iter().enumerate() {
-        if binaries[..i]
-            .iter()
-            .any(|(p, _)| p.fmi_folder == platform.fmi_folder)
-        {
+        let folder = folders[i];
+        if folders[..i].contains(&folder) {
             continue; // merged with the first of its folder
         }
         let slices: Vec<&PathBuf> = binaries
             .iter()
-            .filter(|(p, _)| p.fmi_folder == platform.fmi_folder)
-            .map(|(_, lib)| lib)
+            .zip(&folders)
+            .filter(|(_, f)| **f == folder)
+            .map(|((_, lib), _)| lib)
             .collect();
         if slices.len() == 1 {
             merged.push((platform, lib.clone()));
@@ -38,7 +42,7 @@ pub fn merge_shared_folders<'a>(
             return Err(format!(
                 "{} libraries for binaries/{}, which only macOS can merge",
                 slices.len(),
-                platform.fmi_folder
+                folder
             ));
         }
         let dir = target_dir.join("universal-apple-darwin").join("release");
