@@ -53,21 +53,12 @@ pub fn write(
     xml: &str,
     contents: &Contents,
 ) -> Result<PathBuf, String> {
-    let Contents {
-        fmu,
-        extra,
-        binaries,
-    } = contents;
-    let contents = Contents {
-        fmu,
-        extra: extra.clone(),
-        binaries: universal::merge_shared_folders(target_dir, fmu, binaries)?,
+    let merged = Contents {
+        fmu: contents.fmu,
+        extra: contents.extra.clone(),
+        binaries: universal::merge_shared_folders(target_dir, contents.fmu, &contents.binaries)?,
     };
-    let dir = dir(out_dir);
-    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let path = dir.join(format!("{}.fmu", fmu.model_identifier));
-    package::write_fmu(&path, xml, &contents, folder)?;
-    Ok(path)
+    package::write_fmu(&dir(out_dir), xml, &merged, folder)
 }
 
 #[cfg(test)]

@@ -46,24 +46,16 @@ pub fn dir(out_dir: &Path) -> PathBuf {
 /// description `xml` and `contents` (moved to the FMI 3.0 layout), and
 /// returns its path.
 pub fn write(out_dir: &Path, xml: &str, contents: &Contents) -> Result<PathBuf, String> {
-    let Contents {
-        fmu,
-        extra,
-        binaries,
-    } = contents;
-    let dir = dir(out_dir);
-    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let contents = Contents {
-        fmu,
-        extra: extra
+    let moved = Contents {
+        fmu: contents.fmu,
+        extra: contents
+            .extra
             .iter()
             .map(|(name, bytes)| (fmi3_path(name).to_owned(), bytes.clone()))
             .collect(),
-        binaries: binaries.clone(),
+        binaries: contents.binaries.clone(),
     };
-    let path = dir.join(format!("{}.fmu", fmu.model_identifier));
-    package::write_fmu(&path, xml, &contents, tuple)?;
-    Ok(path)
+    package::write_fmu(&dir(out_dir), xml, &moved, tuple)
 }
 
 #[cfg(test)]

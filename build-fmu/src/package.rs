@@ -49,16 +49,17 @@ pub struct Contents<'a> {
     pub binaries: Vec<(&'a Platform, PathBuf)>,
 }
 
-/// Writes the FMU archive `path` with `model_description` and `contents`,
-/// each library in `binaries/<folder>/`, `folder` being the version's folder
-/// of a Rust target triple ([`fmi2::folder`](crate::fmi2::folder),
-/// [`fmi3::tuple`](crate::fmi3::tuple)).
+/// Writes the FMU archive `<dir>/<modelIdentifier>.fmu` with
+/// `model_description` and `contents`, each library in `binaries/<folder>/`,
+/// `folder` being the version's folder of a Rust target triple
+/// ([`fmi2::folder`](crate::fmi2::folder), [`fmi3::tuple`](crate::fmi3::tuple)),
+/// and returns its path.
 pub fn write_fmu(
-    path: &Path,
+    dir: &Path,
     model_description: &str,
     contents: &Contents,
     folder: fn(&str) -> Result<&'static str, String>,
-) -> Result<(), String> {
+) -> Result<PathBuf, String> {
     let Contents {
         fmu,
         extra,
@@ -77,8 +78,10 @@ pub fn write_fmu(
             Ok((name, lib))
         })
         .collect::<Result<Vec<_>, String>>()?;
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let path = dir.join(format!("{}.fmu", fmu.model_identifier));
     let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
-    let file = File::create(path).map_err(|e| err(&e))?;
+    let file = File::create(&path).map_err(|e| err(&e))?;
     let mut zip = ZipWriter::new(file);
     let text = SimpleFileOptions::default()
         .compression_method(CompressionMethod::Deflated)
@@ -97,7 +100,7 @@ pub fn write_fmu(
         add(name, bytes, text)?;
     }
     zip.finish().map_err(|e| err(&e))?;
-    Ok(())
+    Ok(path)
 }
 
 /// Writes an SSP archive: `SystemStructure.ssd` from `folder` and the FMUs
