@@ -9,7 +9,7 @@ qemu-user).
 
 The folder is `aarch64-linux`: FMI 2.0.5 (section 2.3) standardizes linux64 for 64-bit
 x86 only and names the FMI 3.0 platform tuples for every other platform
-(build-fmu/src/platform.rs says which importers look where).
+(build-fmu/src/fmi2.rs says which importers look where).
 
 - test_aarch64_libraries: pyelftools reads both libraries: ELF64, little endian, machine
   AArch64; the dynamic symbol table defines all 44 FMI 2.0 functions; DT_NEEDED names only

@@ -140,7 +140,7 @@ WIN64 = Platform(
 )  # fmt: skip
 
 #: FMI 2.0.5 (section 2.3) standardizes linux64 for 64-bit x86 only and names the FMI 3.0
-#: platform tuples for every other platform (build-fmu/src/platform.rs says which importers
+#: platform tuples for every other platform (build-fmu/src/fmi2.rs says which importers
 #: look where).  The linker is named in the environment (scripts/aarch64-toolchain.sh).
 AARCH64 = Platform(
     "AARCH64", "aarch64-unknown-linux-gnu", "aarch64-linux", "aarch64", "aarch64-linux-gnu-gcc",
