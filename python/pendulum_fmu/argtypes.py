@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import zipfile
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
@@ -30,6 +31,29 @@ class UsageError(ValueError):
     def __init__(self, argument: str, value, allowed: str):
         self.argument, self.value, self.allowed = argument, value, allowed
         super().__init__(f"argument {argument}: invalid value {str(value)!r} (allowed: {allowed})")
+
+
+class FmuNotFound(UsageError):
+    """A built FMU the command needs is not there: its line says where it was looked for
+    and how to build it (exit code 2, as a refused argument)."""
+
+    def __init__(self, message: str):
+        self.argument, self.value, self.allowed = "", "", message
+        ValueError.__init__(self, message)
+
+
+def require(*files) -> None:
+    """FmuNotFound for the first of the files (FMUs the command takes by default) that is
+    not there."""
+    from pendulum_fmu.paths import missing
+
+    if (problem := missing(*files)) is not None:
+        raise FmuNotFound(problem)
+
+
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C, with what the command kept (e.g. "results/sweep.csv keeps the finished
+    runs: --resume continues"); pendulum_fmu.cli prints it in its one line, exit code 130."""
 
 
 def arg_type(check: Callable[[str], object], name: str):
@@ -130,6 +154,38 @@ def check_fmu(path, argument: str = "--fmu") -> Path:
 
 fmu_file = arg_type(check_fmu, "fmu_file")
 
+#: what a command made for the pendulum reads and sets: the force, the states, phi and l
+PENDULUM_VARIABLES = ("F", "x", "v", "theta", "omega", "phi", "l")
+
+
+def check_pendulum_fmu(path, argument: str = "--fmu", fmi2: bool = False) -> Path:
+    """check_fmu, and the FMU is the pendulum: it has PENDULUM_VARIABLES (another FMU, such
+    as StateFeedback.fmu, is refused before anything runs); fmi2: an FMI 2.0 one (the
+    commands that drive the FMU through FMI 2.0 calls of their own)."""
+    from pendulum_fmu.fmu import Model
+
+    p = check_fmu(path, argument)
+    want = "the InvertedPendulum FMU (the variables " + ", ".join(PENDULUM_VARIABLES) + ")"
+    try:
+        md = Model(p, extract_archive=False).md
+    except Exception as e:  # (fmpy's reader: an XML it cannot read)
+        raise UsageError(argument, str(p), f"{want}; its modelDescription.xml: {e}") from None
+    names = {v.name for v in md.modelVariables}
+    missing = [n for n in PENDULUM_VARIABLES if n not in names]
+    if missing:
+        raise UsageError(argument, str(p), f"{want}; {md.modelName} has no {', '.join(missing)}")
+    if fmi2 and not str(md.fmiVersion).startswith("2"):
+        raise UsageError(
+            argument,
+            str(p),
+            f"an FMI 2.0 FMU (this one is FMI {md.fmiVersion}; the FMI 2.0 pendulum is "
+            "target/fmu/InvertedPendulum.fmu)",
+        )
+    return p
+
+
+pendulum_fmu_file = arg_type(check_pendulum_fmu, "pendulum_fmu_file")
+
 
 def _alternatives(column: str) -> str:
     """ "theta|phi" -> "theta (or phi)"."""
@@ -164,24 +220,47 @@ def check_csv(path, argument: str, columns: Iterable[str] = ()) -> Path:
 
 
 def output_folder(path, argument: str = "--out") -> Path:
-    """An output folder: it exists as a folder or can be made (nothing is made here)."""
+    """An output folder: it exists as a folder we may write into, or it can be made there
+    (the nearest folder that exists is writable); nothing is made here.  "" is refused
+    (write into the current folder with --out .)."""
+    allowed = "a folder that exists and is writable, or a path where one can be made"
+    if str(path).strip() == "":
+        raise UsageError(argument, path, allowed + " (for the current folder: .)")
     p = Path(path)
-    for q in (p, *p.parents):
+    for q in (p, *p.absolute().parents):
         if q.exists():
             if not q.is_dir():
-                raise UsageError(argument, str(p), "a folder (or a path where one can be made)")
+                raise UsageError(argument, str(p), f"{allowed}; {q} is a file")
+            if not os.access(q, os.W_OK | os.X_OK):
+                raise UsageError(argument, str(p), f"{allowed}; {q} is not writable")
             break
     return p
 
 
 def output_file(path, suffix: str, argument: str) -> Path:
     """A file to write, of the kind its suffix names (the writers go by it), in an output
-    folder."""
+    folder; not a folder itself."""
     p = Path(path)
     if p.suffix.lower() != suffix:
         raise UsageError(argument, str(p), f"a file name ending in {suffix}")
+    if p.is_dir():
+        raise UsageError(argument, str(p), f"a file to write ({p} is a folder)")
     output_folder(p.parent, argument)
     return p
+
+
+def file_stem(text, argument: str = "--name") -> str:
+    """A base name of output files: not empty, no folder in it, not hidden."""
+    s = str(text)
+    bad = not s.strip() or s.startswith(".") or any(c in s for c in "/\\\0") or s != s.strip()
+    if bad:
+        raise UsageError(
+            argument,
+            s,
+            "a file name without a folder: letters, digits, - and _, not "
+            "starting with a dot (the files go into --out)",
+        )
+    return s
 
 
 # ---- NAME=VALUE ----------------------------------------------------------------------------
@@ -296,6 +375,10 @@ def parse_params(
     out = {}
     for it in items or ():
         name, text = it if isinstance(it, tuple) else split_assignment(it, argument)
+        if name in out:
+            raise UsageError(
+                argument, f"{name}={text}", f"each parameter given once ({name} is twice)"
+            )
         if name not in variables:
             raise UsageError(
                 argument,

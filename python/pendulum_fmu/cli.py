@@ -13,9 +13,10 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import sys
 
-from pendulum_fmu import extras
+from pendulum_fmu import extras, paths
 from pendulum_fmu.argtypes import UsageError
 
 #: (command words, module of pendulum_fmu, one-line help)
@@ -34,10 +35,22 @@ COMMANDS = [
 ]
 
 
+#: a negative number as a value (argparse's own pattern misses -1e-3, -inf and -nan, and
+#: took `--h -1e-3` for an option: "expected one argument")
+NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.I)
+
+#: the exit status of a command stopped by Ctrl-C (128 + SIGINT), as the shells give it
+INTERRUPTED = 130
+
+
 class Parser(argparse.ArgumentParser):
     """argparse with the command's bad-input contract: a refused argument is one line on
     stderr (`pendulum-fmu open-loop: argument --h: invalid value '0' (allowed: ...)`) and
-    exit code 2, without the usage block."""
+    exit code 2, without the usage block.  A negative number is a value, never an option."""
+
+    def __init__(self, *args, **kw):
+        super().__init__(*args, **kw)
+        self._negative_number_matcher = NEGATIVE_NUMBER
 
     def error(self, message):
         self.exit(2, f"{self.prog}: {message}\n")
@@ -72,16 +85,23 @@ def parser(argv=None) -> argparse.ArgumentParser:
             mod = importlib.import_module(f"pendulum_fmu.{module}")
             p.description = (mod.__doc__ or help_text).strip()
             mod.configure(p)
+            p.epilog = "\n".join(filter(None, (p.epilog, paths.where())))
             p.set_defaults(command=mod.command, prog=p.prog)
+    ap.epilog = paths.where()
     return ap
 
 
 def main(argv=None) -> int:
     """Parse, run; a UsageError (pendulum_fmu.argtypes) anywhere in the command becomes its
     one line on stderr and exit code 2, and so does an optional dependency not installed
-    (pendulum_fmu.extras: which extra brings it)."""
+    (pendulum_fmu.extras: which extra brings it).  Ctrl-C ends any command with one line and
+    exit code 130 (the files written are whole: pendulum_fmu.paths.replacing removes the one
+    being written; a sweep's CSV keeps its finished runs for --resume).  A file that cannot
+    be written (a full disk, a folder that turned read-only) is one line and exit code 1."""
+    prog = "pendulum-fmu"
     try:
         args = parser(argv).parse_args(argv)
+        prog = args.prog
         try:
             return args.command(args)
         except UsageError as e:
@@ -92,6 +112,14 @@ def main(argv=None) -> int:
             raise
         print(f"pendulum-fmu: {line}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt as e:  # (argtypes.Interrupted: with what was kept)
+        print(f"{prog}: interrupted (Ctrl-C)" + (f"; {e}" if str(e) else ""), file=sys.stderr)
+        return INTERRUPTED
+    except OSError as e:
+        if e.filename is None:
+            raise
+        print(f"{prog}: {e.filename}: {e.strerror}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

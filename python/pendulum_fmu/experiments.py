@@ -91,6 +91,29 @@ def simulate(
     )
 
 
+class FmuLog:
+    """A logger for fmpy.simulate_fmu(logger=...) that keeps the FMU's messages instead of
+    printing them: (status, text) in `messages`.  The FMU passes each message as a printf
+    format that prints it verbatim ('%' doubled).  FMI 2.0 calls it with (environment,
+    instance, status, category, message), FMI 3.0 with (environment, status, category,
+    message)."""
+
+    WARNING = 1
+
+    def __init__(self):
+        self.messages: list[tuple[int, str]] = []
+
+    def __call__(self, *args):
+        status, message = args[-3], args[-1]
+        text = message.decode("utf-8", "replace") if isinstance(message, bytes) else message
+        self.messages.append((int(status), str(text or "").replace("%%", "%")))
+
+    def last(self, min_status: int = WARNING) -> str:
+        """The last message at min_status or worse ("" when there is none)."""
+        said = [m for s, m in self.messages if s >= min_status]
+        return said[-1] if said else ""
+
+
 def recorded(fmu) -> list[str]:
     """The inputs and outputs of an FMU file, in the order of its model description."""
     from pendulum_fmu.fmu import Model

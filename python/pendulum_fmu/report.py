@@ -20,7 +20,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from pendulum_fmu import paths
+from pendulum_fmu import argtypes, paths
 
 TITLE = "# Figures"
 
@@ -178,6 +178,7 @@ def configure(ap):
 
 
 def command(a) -> int:
+    argtypes.output_file(a.out, ".md", "--out")  # before minutes of benchmarks
     old = existing_sections(a.out)
     todo = set(a.only or (s.name for s in SECTIONS if not s.cargo or a.cargo))
     shown = [s for s in SECTIONS if s.name in todo or s.title in old or not s.cargo]
@@ -189,7 +190,7 @@ def command(a) -> int:
             body.append(section_text(s, run(s), when))
         else:
             body.append(old.get(s.title, f"## {s.title}\n\nNot measured yet.\n"))
-    a.out.parent.mkdir(parents=True, exist_ok=True)
-    a.out.write_text(header(shown) + "\n" + "\n".join(body))
+    with paths.replacing(a.out) as tmp:
+        tmp.write_text(header(shown) + "\n" + "\n".join(body))
     print(f"wrote {a.out}")
     return 0

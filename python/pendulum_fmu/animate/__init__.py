@@ -28,7 +28,12 @@ usage:
            --strip PATH (default OUT with _strip.png)  --strip-frames 8  --mp4 PATH | --no-mp4
            --no-gif  --max-frames 600
   (--l, --fps, --speed, --width: finite and > 0; --dpi, --max-frames, --strip-frames:
-  integers >= 10, 2 and 1; a refused argument: one line on stderr, exit 2, nothing written)
+  integers in [10, 600], [2, 10000] and [1, 40]; --mp4 or --no-mp4, not both; the CSV's
+  cells numbers, finite, time increasing, |x| <= 1e6 m; a refused argument or file: one line
+  on stderr, exit 2, nothing written)
+
+A run longer than --max-frames frames at --fps is spread over that many frames (each row
+shown once: it no longer plays in real time).
 
 Modules: drawing (the scene, the frames and the writers), cli (the command).
 """

@@ -17,6 +17,8 @@ from pendulum_fmu.animate.drawing import (
 )
 
 COLUMNS = ("time", "x", "theta|phi")
+MAX_STRIP_FRAMES = 40  # a strip is one row of frames, 170 px each
+MAX_FRAMES = 10_000  # about 0.1 s of drawing each
 
 
 def configure(ap):
@@ -34,7 +36,7 @@ def configure(ap):
     )
     ap.add_argument(
         "--fmu",
-        type=argtypes.fmu_file,
+        type=argtypes.pendulum_fmu_file,
         default=None,
         help="the pendulum FMU whose l is the default (default: the built one)",
     )
@@ -42,7 +44,9 @@ def configure(ap):
     ap.add_argument(
         "--speed", type=argtypes.positive, default=1.0, help="playback speed (1 = real time)"
     )
-    ap.add_argument("--dpi", type=argtypes.count(10), default=80)
+    ap.add_argument(
+        "--dpi", type=argtypes.count(10, 600), default=80, help="10 to 600 (default 80)"
+    )
     ap.add_argument(
         "--view",
         choices=("auto", "follow", "fixed"),
@@ -53,15 +57,28 @@ def configure(ap):
     ap.add_argument(
         "--width", type=argtypes.positive, default=2.4, help="width of the following window (m)"
     )
-    ap.add_argument("--max-frames", type=argtypes.count(2), default=600)
+    ap.add_argument(
+        "--max-frames",
+        type=argtypes.count(2, MAX_FRAMES),
+        default=600,
+        help=f"at most this many frames, 2 to {MAX_FRAMES} (default 600; when the run is "
+        "longer, the frames spread over it and it no longer plays in real time)",
+    )
     ap.add_argument("--strip", type=Path, default=None, help="strip PNG (default OUT_strip.png)")
-    ap.add_argument("--strip-frames", type=argtypes.count(1), default=8)
+    ap.add_argument(
+        "--strip-frames",
+        type=argtypes.count(1, MAX_STRIP_FRAMES),
+        default=8,
+        help=f"frames of the strip, 1 to {MAX_STRIP_FRAMES} (default 8)",
+    )
     ap.add_argument("--mp4", type=Path, default=None, help="MP4 to write (default OUT with .mp4)")
     ap.add_argument("--no-mp4", action="store_true")
     ap.add_argument("--no-gif", action="store_true")
 
 
 def command(a) -> int:
+    if a.no_mp4 and a.mp4 is not None:
+        raise argtypes.UsageError("--mp4", a.mp4, "an MP4 to write, or --no-mp4: not both")
     argtypes.check_csv(a.csv, "csv", COLUMNS)
     try:
         tr = load(a.csv)
@@ -69,7 +86,7 @@ def command(a) -> int:
         raise argtypes.UsageError("csv", a.csv, f"a CSV of numbers; {e}") from None
     l = a.l
     if l is None:
-        fmu = argtypes.check_fmu(a.fmu or paths.pendulum_fmu(), "--fmu (or give --l)")
+        fmu = argtypes.check_pendulum_fmu(a.fmu or paths.pendulum_fmu(), "--fmu (or give --l)")
         l = default_l(fmu)
     out = a.out or a.csv.with_suffix(".gif")
     for flag, path, suffix in (

@@ -38,9 +38,11 @@ class Trajectory:
         return r
 
 
-def load(path) -> Trajectory:
-    """Read a result CSV; raises ColumnsError naming what is missing."""
-    path = Path(path)
+#: |x| the drawing takes (m): the track and its ticks are drawn over the cart's range
+X_LIMIT = 1e6
+
+
+def _header(path: Path) -> list[str]:
     try:
         with open(path, encoding="utf-8") as f:
             header = f.readline().strip()
@@ -57,14 +59,65 @@ def load(path) -> Trajectory:
             f"{path}: missing column(s) {', '.join(missing)}; an animation needs "
             f"time, x and theta or phi (found: {', '.join(cols) or 'no header'})"
         )
+    return cols
+
+
+def _numbers(path: Path, cols: list[str]) -> np.ndarray:
+    """The rows as floats; ColumnsError naming the line (as an editor numbers it, the
+    header is line 1) of the first cell that is not a number."""
+    rows = []
+    with open(path, encoding="utf-8") as f:
+        next(f)
+        for line_no, line in enumerate(f, start=2):
+            if not line.strip():
+                continue
+            cells = line.rstrip("\r\n").split(",")
+            if len(cells) != len(cols):
+                raise ColumnsError(
+                    f"{path}: line {line_no} has {len(cells)} cells, the header {len(cols)}"
+                )
+            try:
+                rows.append([float(c) for c in cells])
+            except ValueError:
+                bad = next(c for c in cells if not _is_float(c))
+                raise ColumnsError(
+                    f"{path}: line {line_no}: {bad.strip()!r} is not a number"
+                ) from None
+    if not rows:
+        raise ColumnsError(f"{path}: no data rows (only the header)")
+    return np.array(rows, dtype=float)
+
+
+def _is_float(text: str) -> bool:
     try:
-        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, usecols=range(len(cols)))
-    except ValueError as e:
-        raise ColumnsError(f"{path}: unreadable numbers ({e})") from None
-    if data.shape[0] == 0:
-        raise ColumnsError(f"{path}: no data rows")
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def load(path) -> Trajectory:
+    """Read a result CSV; raises ColumnsError naming what is missing or wrong: a cell that is
+    not a number (its line), a value that is not finite, time not increasing, |x| beyond
+    X_LIMIT."""
+    path = Path(path)
+    cols = _header(path)
+    data = _numbers(path, cols)
     col = {c: data[:, i] for i, c in enumerate(cols)}
     theta = col["theta"] if "theta" in col else col["phi"] + math.pi
+    for name, values in (("time", col["time"]), ("x", col["x"]), ("theta or phi", theta)):
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            raise ColumnsError(f"{path}: line {bad[0] + 2}: {name} is not finite")
+    steps = np.flatnonzero(np.diff(col["time"]) <= 0)
+    if steps.size:
+        raise ColumnsError(f"{path}: line {steps[0] + 3}: time does not increase")
+    far = np.flatnonzero(np.abs(col["x"]) > X_LIMIT)
+    if far.size:
+        raise ColumnsError(
+            f"{path}: line {far[0] + 2}: |x| = {abs(col['x'][far[0]]):.3g} m, beyond the "
+            f"{X_LIMIT:g} m the drawing takes (a run that ran away)"
+        )
     return Trajectory(col["time"], col["x"], theta, col.get("F"), str(path))
 
 
@@ -94,13 +147,28 @@ def frame_indices(t: np.ndarray, fps: float, speed: float = 1.0, max_frames: int
     """Rows shown: the last sample at or before each frame time t0 + k speed / fps."""
     dt = speed / fps
     n = int(math.floor((t[-1] - t[0]) / dt + 1e-9)) + 1
-    if max_frames and n > max_frames:
+    capped = bool(max_frames and n > max_frames)
+    if capped:
         n, dt = max_frames, (t[-1] - t[0]) / (max_frames - 1)
     ft = t[0] + np.arange(n) * dt
     idx = np.clip(np.searchsorted(t, ft + 1e-9, side="right") - 1, 0, t.size - 1)
     if idx[-1] != t.size - 1 and (t[-1] - ft[-1]) > 0.5 * dt:
         idx = np.append(idx, t.size - 1)
+    if capped:  # not real time anyway: a row is shown once, not in a run of equal frames
+        idx = np.unique(idx)
     return idx
+
+
+def track_step(length: float) -> float:
+    """The spacing of the track's tick marks (m) over a long track: 2 m, or a power of ten
+    so that there are at most MAX_TICKS of them (a run that went far draws no millions of
+    marks)."""
+    if length / 2.0 <= MAX_TICKS:
+        return 2.0
+    return 10.0 ** math.ceil(math.log10(length / MAX_TICKS))
+
+
+MAX_TICKS = 5000
 
 
 class Scene:
@@ -127,12 +195,12 @@ class Scene:
             ax.set_xlim(lo - l - CART_W, hi + l + CART_W)
         span = (min(lo, hi) - l - 10 * width, max(lo, hi) + l + 10 * width)
         ax.plot(span, (-CART_H / 2, -CART_H / 2), color="0.4", lw=1.5, zorder=1)  # the track
-        step = 0.5 if (hi - lo) + width < 20 else 2.0
+        step = 0.5 if (hi - lo) + width < 20 else track_step(span[1] - span[0])
         ticks = np.arange(math.floor(span[0] / step) * step, span[1] + step, step)
         ax.vlines(ticks, -CART_H / 2 - 0.03, -CART_H / 2, color="0.5", lw=0.8, zorder=1)
         ax.set_yticks([])
-        ax.set_xlabel("x [m]", fontsize=7 if small else 9)
-        ax.tick_params(labelsize=6 if small else 8)
+        ax.set_xlabel("x [m]", fontsize=8 if small else 9)
+        ax.tick_params(labelsize=8)
         if small:  # a strip's frames sit side by side: few ticks, so neighbours' do not meet
             from matplotlib.ticker import MaxNLocator
 

@@ -14,10 +14,11 @@ from pendulum_fmu.fmu import Model
 
 
 def configure(ap):
-    ap.add_argument("--fmu", type=argtypes.fmu_file, default=paths.pendulum_fmu())
+    ap.add_argument("--fmu", type=argtypes.pendulum_fmu_file, default=paths.pendulum_fmu())
 
 
 def command(a) -> int:
+    argtypes.check_pendulum_fmu(a.fmu)  # (the default is not parsed by the type)
     model = Model(a.fmu, extract_archive=False)
     states = model.state_names
     print(

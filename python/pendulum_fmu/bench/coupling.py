@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pendulum_fmu import argtypes
+from pendulum_fmu import argtypes, paths
 from pendulum_fmu import closed_loop as CL
 from pendulum_fmu import reference as ref
 from pendulum_fmu.angles import phi_of
@@ -52,6 +52,7 @@ def configure(ap):
 
 
 def command(a) -> int:
+    argtypes.require(paths.pendulum_fmu(), paths.controller_fmu())
     steps = a.steps if isinstance(a.steps, list) else _steps(a.steps)
     rows = []
     t0 = time.perf_counter()

@@ -91,24 +91,22 @@ def bench_raw(model, solver):
 
 
 def configure(ap):
-    ap.add_argument("--fmu", type=argtypes.fmu_file, default=paths.pendulum_fmu())
-    ap.add_argument("--repeat", type=argtypes.count(1), default=3)
+    ap.add_argument("--fmu", type=argtypes.pendulum_fmu_file, default=paths.pendulum_fmu())
+    ap.add_argument("--repeat", type=argtypes.count(1, 100), default=3, help="1 to 100 (default 3)")
     ap.add_argument(
         "--solver",
         type=int,
         default=1,
         choices=(1, 2),
-        help="1 = DormandPrince45 (default), 2 = RK4",
+        help="the FMU's solver in this benchmark: 1 = DormandPrince45 (the benchmark's "
+        "default; the FMU's own is 5, Automatic), 2 = RK4",
     )
 
 
 def command(a) -> int:
     import fmpy
 
-    problem = paths.missing(a.fmu)
-    if problem:
-        print(f"bench fmpy: {problem}")
-        return 2
+    argtypes.check_pendulum_fmu(a.fmu)  # (the default is not parsed by the type)
     model = Model(a.fmu)
     try:
         best = {}

@@ -20,7 +20,10 @@ from pendulum_fmu.fmu import Model
 
 def configure(ap):
     ap.add_argument(
-        "--repeat", type=argtypes.count(1), default=3, help="best of N runs (default 3)"
+        "--repeat",
+        type=argtypes.count(1, 100),
+        default=3,
+        help="best of N runs, 1 to 100 (default 3)",
     )
 
 
@@ -35,6 +38,7 @@ def _best_run(repeat, model, y0, h, t_end, params, solver):
 
 
 def command(a) -> int:
+    argtypes.require(paths.pendulum_fmu())
     model = Model(paths.pendulum_fmu())
     solvers = {int(i.value): i.name for i in model.vars["solver"].declaredType.items}
     y0, t_end = (0.0, 1.0, 2.5, 0.5), 2.0

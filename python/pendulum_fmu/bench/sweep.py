@@ -28,7 +28,7 @@ import time
 
 import numpy as np
 
-from pendulum_fmu import argtypes
+from pendulum_fmu import argtypes, paths
 from pendulum_fmu import sweep as S
 from pendulum_fmu.fmu import LOGBOOK
 
@@ -43,10 +43,16 @@ def digests(rows, bounded_only=False):
 def configure(ap):
     ap.add_argument("--study", choices=tuple(S.STUDIES), default="roa")
     ap.add_argument(
-        "--n", type=argtypes.count(2), default=12, help="grid points per axis (default 12)"
+        "--n",
+        type=argtypes.count(2, 100),
+        default=12,
+        help="grid points per axis, 2 to 100 (default 12)",
     )
     ap.add_argument(
-        "--repeat", type=argtypes.count(1), default=1, help="rounds; the best of each variant"
+        "--repeat",
+        type=argtypes.count(1, 100),
+        default=1,
+        help="rounds, 1 to 100; the best of each variant",
     )
     ap.add_argument(
         "--diverging",
@@ -92,6 +98,7 @@ def _interleaved(variants, rounds, client=None):
 
 
 def command(a) -> int:
+    argtypes.require(paths.pendulum_fmu(), paths.controller_fmu())
     LOGBOOK.install()  # this process's FMU log goes to the logbook, not stdout
     if a.diverging:
         return _diverging(a)

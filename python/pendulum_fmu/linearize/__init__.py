@@ -1,13 +1,14 @@
 """Trim and linearise the InvertedPendulum FMU (the last step of the CTMS tutorial
 "Inverted Pendulum: Simulink Modeling"), entirely through the FMU.
 
-1. Trim: find the equilibrium nearest to the starting guess, i.e. the states at
-   which all state derivatives vanish (der(x) = v = 0, a = 0, der(theta) =
-   omega = 0, alpha = 0) with the cart position x held at its requested value
-   (the equilibria form a family in x) and the force held at F0.  Damped
-   Gauss-Newton: the residual r = (v, a, omega, alpha) is read from the FMU
-   with fmi2GetReal, its Jacobian wrt (v, theta, omega) with
-   fmi2GetDirectionalDerivative.  The FMU is a Co-Simulation instance in
+1. Trim: find an equilibrium from the starting guess (the one damped
+   Gauss-Newton reaches, not always the nearest: from theta = 1.5 it reaches
+   -pi, though 0 is nearer), i.e. the states at which all state derivatives
+   vanish (der(x) = v = 0, a = 0, der(theta) = omega = 0, alpha = 0) with the
+   cart position x held at its requested value (the equilibria form a family in
+   x) and the force held at F0.  Damped Gauss-Newton: the residual
+   r = (v, a, omega, alpha) is read from the FMU with fmi2GetReal, its Jacobian
+   wrt (v, theta, omega) with fmi2GetDirectionalDerivative.  The FMU is a Co-Simulation instance in
    initialization mode (states and F are set there, derivatives read back).
 2. Linearise at the trimmed point with fmi2GetDirectionalDerivative (unit seeds):
    A = d(v, a, omega, alpha)/d(x, v, theta, omega), B = d(...)/dF, and for the
@@ -41,6 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from pendulum_fmu import paths
+from pendulum_fmu.angles import wrap
 from pendulum_fmu.linearize.compute import (
     GUESSES,
     INPUT,
@@ -61,6 +63,7 @@ __all__ = [
     "PULSE_WIDTH",
     "FmuPoint",
     "compact_json",
+    "equilibrium_name",
     "impulse_comparison",
     "linearize",
     "poly_str",
@@ -71,6 +74,17 @@ __all__ = [
     "transfer_functions",
     "trim",
 ]
+
+
+def equilibrium_name(phi: float, converged: bool) -> str:
+    """upright (phi = 0) or hanging (phi = +-pi) for the point the trim reached, whatever
+    --operating-point asked (a --guess may lead elsewhere); "trimmed" for any other."""
+    d = abs(float(wrap(phi)))
+    if converged and d < 1e-6:
+        return "upright"
+    if converged and abs(d - np.pi) < 1e-6:
+        return "hanging"
+    return "trimmed"
 
 
 def study(fmu, op="upright", F0=0.0, guess=None, params=None, J=1e-3, duration=0.5):
@@ -100,7 +114,8 @@ def study(fmu, op="upright", F0=0.0, guess=None, params=None, J=1e-3, duration=0
         "input_names": [INPUT],
         "output_names": list(OUTPUTS),
         "operating_point": {
-            "name": op,
+            "name": equilibrium_name(phi_op, resid <= 1e-12),
+            "requested": op,
             **dict(zip(names, map(float, states))),
             INPUT: F0,
             "phi": phi_op,
@@ -142,10 +157,17 @@ def run(
     result, poles, tfs, (t, nl, lin, agree) = study(fmu, op, F0, guess, params, J, duration)
     out = Path(out)
     text = write(out, result, poles, tfs)
+    found = result["operating_point"]["name"]
     if plot_png:
         with paths.replacing(out / "impulse_response.png") as tmp:
-            plot(tmp, t, nl, lin, J, op, agree)
+            plot(tmp, t, nl, lin, J, found, agree)
     if not quiet:
+        if found != op:
+            print(
+                f"note: the trim reached the {found} point (theta = "
+                f"{result['operating_point']['theta']:.6g} rad), not the {op} one that "
+                "--operating-point names: the report and the figure say which"
+            )
         print(text, end="")
         print(
             f"wrote {out / 'linear_model.txt'}, linear_model.json, linear_model.npz"

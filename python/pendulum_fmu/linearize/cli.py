@@ -14,7 +14,8 @@ usage:
   --param NAME=VALUE FMU parameter (M, m, b, l, I, g, ...), repeatable, parsed by its
                      declared type and checked against its declared bounds
   --impulse J        area of the test impulse in N s (default 1e-3, not 0)
-  --duration T       length of the impulse-response comparison in s (default 0.5, > 2 ms)
+  --duration T       length of the impulse-response comparison in s (default 0.5, > 2 ms,
+                     <= 60 s)
 """
 
 from __future__ import annotations
@@ -26,6 +27,10 @@ from pathlib import Path
 from pendulum_fmu import argtypes, paths
 from pendulum_fmu.admission import check_accepted
 from pendulum_fmu.linearize.compute import GUESSES, PULSE_WIDTH
+
+#: s: the comparison takes 1 ms steps (60 s: 6e4 steps, seconds); the upright linear model's
+#: response grows as exp(5.6 t), past 1e300 beyond about 125 s
+MAX_DURATION = 60.0
 
 
 def _guess(text):
@@ -50,8 +55,20 @@ def configure(ap):
 
     ap.description = package.__doc__ + "\n" + __doc__[__doc__.index("usage:") :]
     ap.formatter_class = argparse.RawDescriptionHelpFormatter
-    ap.add_argument("--fmu", type=argtypes.fmu_file, default=paths.pendulum_fmu())
-    ap.add_argument("--out", type=Path, default=paths.results_dir() / "linear")
+    ap.add_argument(
+        "--fmu",
+        type=argtypes.arg_type(
+            lambda s: argtypes.check_pendulum_fmu(s, "--fmu", fmi2=True), "pendulum_fmu2_file"
+        ),
+        default=paths.pendulum_fmu(),
+        help="the FMI 2.0 pendulum FMU (default: %(default)s)",
+    )
+    ap.add_argument(
+        "--out",
+        type=Path,
+        default=paths.results_dir() / "linear",
+        help="output folder (default: %(default)s)",
+    )
     ap.add_argument("--operating-point", choices=sorted(GUESSES), default="upright")
     ap.add_argument("--force", type=argtypes.finite, default=0.0, metavar="F0")
     ap.add_argument(
@@ -64,7 +81,10 @@ def configure(ap):
         "--impulse", type=argtypes.arg_type(_impulse, "impulse"), default=1e-3, metavar="J"
     )
     ap.add_argument(
-        "--duration", type=argtypes.number(lo=2 * PULSE_WIDTH, lo_open=True), default=0.5
+        "--duration",
+        type=argtypes.number(lo=2 * PULSE_WIDTH, hi=MAX_DURATION, lo_open=True),
+        default=0.5,
+        help=f"s, in (2 ms, {MAX_DURATION:g} s] (default 0.5; 1 ms steps)",
     )
 
 
@@ -74,8 +94,15 @@ def command(a) -> int:
     from pendulum_fmu.fmu import Model
     from pendulum_fmu.linearize import run
 
-    fmu = argtypes.check_fmu(a.fmu)
+    fmu = argtypes.check_pendulum_fmu(a.fmu, fmi2=True)
     argtypes.output_folder(a.out)
+    for name in (
+        "linear_model.json",
+        "linear_model.npz",
+        "linear_model.txt",
+        "impulse_response.png",
+    ):
+        argtypes.output_file(a.out / name, Path(name).suffix, "--out")
     params = argtypes.parse_params(a.param, argtypes.declared(Model(fmu, extract_archive=False)))
     if params:
         given = " ".join(f"{n}={v}" for n, v in a.param)

@@ -9,7 +9,10 @@ Writes
   OUT/open_loop.csv   columns time,F,x,v,theta,omega,phi
   OUT/open_loop.png   cart position x, the deviation from upright phi (wrapped, degrees) and
                       the pendulum's revolutions over time
-and prints a short summary.
+and prints a short summary.  A run that the FMU ends early (fmi2Discard: the pendulum past
+phiMax, a step that would need too many internal steps, a state beyond 1e12) or refuses
+(fmi2Error) ends with one line on stderr (the FMU's message) and exit status 1; the CSV and
+PNG then hold the part that ran.
 
 In the CSV, F at time t is the force applied on [t, t + 1 ms) (the pulse is
 1000 N at t = 0 only); x, v, theta, omega, phi are the FMU's outputs at t.
@@ -37,7 +40,7 @@ def configure(ap):
     ap.formatter_class = argparse.RawDescriptionHelpFormatter
     ap.add_argument(
         "--fmu",
-        type=argtypes.fmu_file,
+        type=argtypes.pendulum_fmu_file,
         default=paths.pendulum_fmu(),
         help="FMU file (default: %(default)s)",
     )
@@ -58,20 +61,26 @@ def configure(ap):
 def command(a) -> int:
     from fmpy.fmi1 import FMICallException
 
+    from pendulum_fmu.experiments import STOP_TIME, FmuLog
     from pendulum_fmu.open_loop.compute import simulate, summary, write_csv
 
-    fmu = argtypes.check_fmu(a.fmu)  # (the default is not parsed by the type)
+    fmu = argtypes.check_pendulum_fmu(a.fmu)  # (the default is not parsed by the type)
     out = argtypes.output_folder(a.out)
+    csv, png = out / "open_loop.csv", out / "open_loop.png"
+    for path in (csv, png):
+        argtypes.output_file(path, path.suffix, "--out")
     params = argtypes.parse_params(a.param, argtypes.declared(Model(fmu, extract_archive=False)))
     if params:
         given = " ".join(f"{n}={v}" for n, v in a.param)
         check_accepted(fmu, params, "--param", given, tolerance=a.relative_tolerance)
+    log = FmuLog()
     try:
-        res = simulate(fmu, a.relative_tolerance, params)
+        res = simulate(fmu, a.relative_tolerance, params, logger=log)
     except FMICallException as e:
-        print(f"{a.prog}: the FMU refused the run: {e} (its message is above)", file=sys.stderr)
+        print(f"{a.prog}: the FMU refused the run: {log.last() or e}", file=sys.stderr)
         return 1
-    csv, png = out / "open_loop.csv", out / "open_loop.png"
+    t_end = float(res["time"][-1])
+    ended_early = t_end < STOP_TIME * (1 - 1e-9)
     with paths.replacing(csv) as tmp:
         write_csv(tmp, res)
     plotted = extras.available("matplotlib")  # the core runs without the extra [plot]
@@ -83,4 +92,11 @@ def command(a) -> int:
     print(summary(res))
     print(f"wrote {csv}")
     print(f"wrote {png}" if plotted else f"not written: {png} ({extras.hint('matplotlib')})")
+    if ended_early:
+        print(
+            f"{a.prog}: the run ended at t = {t_end:.6g} s of {STOP_TIME:g} s: "
+            f"{log.last() or 'the FMU discarded the step'} (the files hold the part that ran)",
+            file=sys.stderr,
+        )
+        return 1
     return 0

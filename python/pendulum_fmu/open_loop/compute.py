@@ -10,11 +10,16 @@ from pendulum_fmu import experiments
 from pendulum_fmu.experiments import INTERVAL, PULSE_WIDTH, applied_force, pulse_input
 
 
-def simulate(fmu, relative_tolerance=None, params=None):
+def simulate(fmu, relative_tolerance=None, params=None, logger=None):
     """The tutorial's run through fmpy.simulate_fmu: the FMU's inputs and outputs.
-    params: start values of the FMU's parameters ({name: value}, already checked)."""
+    params: start values of the FMU's parameters ({name: value}, already checked); logger:
+    the FMU's logger (experiments.FmuLog; None: fmpy's, which prints)."""
     return experiments.simulate(
-        fmu, relative_tolerance=relative_tolerance, input=pulse_input(), start_values=params
+        fmu,
+        relative_tolerance=relative_tolerance,
+        input=pulse_input(),
+        start_values=params,
+        logger=logger,
     )
 
 

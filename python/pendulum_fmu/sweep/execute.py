@@ -7,7 +7,7 @@ import math
 import sys
 import time
 
-from pendulum_fmu.argtypes import UsageError
+from pendulum_fmu.argtypes import Interrupted, UsageError
 from pendulum_fmu.progress import Progress
 from pendulum_fmu.sweep.cases import resolve
 from pendulum_fmu.sweep.cluster import Unreachable, connect, run_plain, run_sweep
@@ -71,8 +71,9 @@ def execute(study: Study) -> tuple[list[dict], int]:
                         progress=progress,
                     )
     except KeyboardInterrupt:
-        print(f"\nsweep: stopped; {out.csv} keeps the finished runs: --resume continues")
-        raise SystemExit(130) from None
+        raise Interrupted(
+            f"{out.csv} keeps the finished runs: the same command with --resume continues"
+        ) from None
     finally:
         if client is not None:
             client.close()
