@@ -14,6 +14,7 @@ masters that used to abort (libcosim, SSP with --fmax -1).
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 import time
@@ -30,38 +31,38 @@ README = str(paths.REPO / "README.md")
 #: without the columns), the argument the line must name)
 CASES = [
     # ---- open-loop
-    ("ol-rtol-0", "open-loop --relative-tolerance 0", "--relative-tolerance"),
-    ("ol-rtol-nan", "open-loop --relative-tolerance nan", "--relative-tolerance"),
-    ("ol-rtol-2", "open-loop --relative-tolerance 2", "--relative-tolerance"),
-    ("ol-fmu-readme", f"open-loop --fmu {README}", "--fmu"),
-    ("ol-fmu-missing", "open-loop --fmu /nonexistent/x.fmu", "--fmu"),
-    ("ol-param-unit", "open-loop --param m=0.3kg", "--param"),
-    ("ol-param-min", "open-loop --param m=-1", "--param"),
-    ("ol-param-unknown", "open-loop --param N=1", "--param"),
-    ("ol-param-refused", "open-loop --param M=0", "--param"),
-    ("ol-param-enum", "open-loop --param solver=2.5", "--param"),
-    ("ol-param-syntax", "open-loop --param m", "--param"),
+    ("ol-rtol-0", "open-loop --out {out} --relative-tolerance 0", "--relative-tolerance"),
+    ("ol-rtol-nan", "open-loop --out {out} --relative-tolerance nan", "--relative-tolerance"),
+    ("ol-rtol-2", "open-loop --out {out} --relative-tolerance 2", "--relative-tolerance"),
+    ("ol-fmu-readme", f"open-loop --out {{out}} --fmu {README}", "--fmu"),
+    ("ol-fmu-missing", "open-loop --out {out} --fmu /nonexistent/x.fmu", "--fmu"),
+    ("ol-param-unit", "open-loop --out {out} --param m=0.3kg", "--param"),
+    ("ol-param-min", "open-loop --out {out} --param m=-1", "--param"),
+    ("ol-param-unknown", "open-loop --out {out} --param N=1", "--param"),
+    ("ol-param-refused", "open-loop --out {out} --param M=0", "--param"),
+    ("ol-param-enum", "open-loop --out {out} --param solver=2.5", "--param"),
+    ("ol-param-syntax", "open-loop --out {out} --param m", "--param"),
     ("ol-out-file", f"open-loop --out {README}/x", "--out"),
     # ---- closed-loop
-    ("cl-h-0", "closed-loop --h 0", "--h"),
-    ("cl-h-nan", "closed-loop --h nan", "--h"),
-    ("cl-h-neg", "closed-loop --h -1", "--h"),
-    ("cl-tend-neg", "closed-loop --t-end -1", "--t-end"),
-    ("cl-tend-lt-h", "closed-loop --t-end 1e-4", "--t-end"),
-    ("cl-libcosim-fmax", "closed-loop --master libcosim --fmax -1", "--fmax"),
-    ("cl-ssp-fmax", "closed-loop --master ssp --fmax -1", "--fmax"),
-    ("cl-all-fmax", "closed-loop --master all --fmax -1", "--fmax"),
-    ("cl-own-fmax", "closed-loop --master own --fmax -1", "--fmax"),
-    ("cl-ssp-h", "closed-loop --master ssp --h 0.002", "--h"),
-    ("cl-param-refused", "closed-loop --master libcosim --param l=0", "--param"),
-    ("cl-param-type", "closed-loop --param Fmax=abc", "--param"),
-    ("cl-param-unknown", "closed-loop --param K5=1", "--param"),
-    ("cl-param-twice", "closed-loop --fmax 5 --param Fmax=10", "--fmax"),
-    ("cl-master", "closed-loop --master nope", "--master"),
-    ("cl-phimax", "closed-loop --phi-max -0.5", "--phi-max"),
-    ("cl-lagged", "closed-loop --coupling gauss-seidel --lagged", "--lagged"),
-    ("cl-container-int", "closed-loop --master container --param solver=1", "--param"),
-    ("cl-unknown-arg", "closed-loop --frobnicate 1", "--frobnicate"),
+    ("cl-h-0", "closed-loop --out {out} --h 0", "--h"),
+    ("cl-h-nan", "closed-loop --out {out} --h nan", "--h"),
+    ("cl-h-neg", "closed-loop --out {out} --h -1", "--h"),
+    ("cl-tend-neg", "closed-loop --out {out} --t-end -1", "--t-end"),
+    ("cl-tend-lt-h", "closed-loop --out {out} --t-end 1e-4", "--t-end"),
+    ("cl-libcosim-fmax", "closed-loop --out {out} --master libcosim --fmax -1", "--fmax"),
+    ("cl-ssp-fmax", "closed-loop --out {out} --master ssp --fmax -1", "--fmax"),
+    ("cl-all-fmax", "closed-loop --out {out} --master all --fmax -1", "--fmax"),
+    ("cl-own-fmax", "closed-loop --out {out} --master own --fmax -1", "--fmax"),
+    ("cl-ssp-h", "closed-loop --out {out} --master ssp --h 0.002", "--h"),
+    ("cl-param-refused", "closed-loop --out {out} --master libcosim --param l=0", "--param"),
+    ("cl-param-type", "closed-loop --out {out} --param Fmax=abc", "--param"),
+    ("cl-param-unknown", "closed-loop --out {out} --param K5=1", "--param"),
+    ("cl-param-twice", "closed-loop --out {out} --fmax 5 --param Fmax=10", "--fmax"),
+    ("cl-master", "closed-loop --out {out} --master nope", "--master"),
+    ("cl-phimax", "closed-loop --out {out} --phi-max -0.5", "--phi-max"),
+    ("cl-lagged", "closed-loop --out {out} --coupling gauss-seidel --lagged", "--lagged"),
+    ("cl-container-int", "closed-loop --out {out} --master container --param solver=1", "--param"),
+    ("cl-unknown-arg", "closed-loop --out {out} --frobnicate 1", "--frobnicate"),
     # ---- animate
     ("an-fps-0", "animate {csv} --out {out}/a.gif --fps 0", "--fps"),
     ("an-fps-nan", "animate {csv} --out {out}/a.gif --fps nan", "--fps"),
@@ -120,6 +121,54 @@ CASES = [
     ("be-accuracy-fmu", f"bench accuracy --fmu {README}", "--fmu"),
     ("be-sweep-n", "bench sweep --n 1", "--n"),
     ("be-stiff-repeat", "bench stiff --repeat -1", "--repeat"),
+    # ---- issue 29: another FMU than the pendulum ({fmus}: the folder of the built FMUs)
+    ("i29-ol-vdp", "open-loop --out {out} --fmu {fmus}/VanDerPol.fmu", "--fmu"),
+    ("i29-ol-ctrl", "open-loop --out {out} --fmu {fmus}/StateFeedback.fmu", "--fmu"),
+    ("i29-li-vdp", "linearize --out {out} --fmu {fmus}/VanDerPol.fmu", "--fmu"),
+    ("i29-li-fmi3", "linearize --out {out} --fmu {fmus}/fmi3/InvertedPendulum.fmu", "--fmu"),
+    ("i29-be-vdp", "bench accuracy --fmu {fmus}/VanDerPol.fmu", "--fmu"),
+    ("i29-an-ctrl", "animate {csv} --out {out}/a.gif --fmu {fmus}/StateFeedback.fmu", "--fmu"),
+    # ---- issue 29: outputs that cannot be files
+    ("i29-ol-out-empty", ["open-loop", "--out", ""], "--out"),
+    ("i29-rep-out-dir", "report --out {out}/folder.md --only accuracy", "--out"),
+    ("i29-sw-resume-dir", "sweep run --plain --out {out} --name d --resume", "--out"),
+    ("i29-sw-name-empty", ["sweep", "run", "--out", "{out}", "--name", ""], "--name"),
+    ("i29-sw-name-up", "sweep run --out {out} --name ../../x", "--name"),
+    # ---- issue 29: CSVs animate cannot draw
+    ("i29-an-nan", "animate {nan} --out {out}/a.gif", "csv"),
+    ("i29-an-back", "animate {back} --out {out}/a.gif", "csv"),
+    ("i29-an-far", "animate {far} --out {out}/a.gif", "csv"),
+    ("i29-an-header", "animate {header} --out {out}/a.gif", "csv"),
+    ("i29-an-text", "animate {text} --out {out}/a.gif", "csv"),
+    # ---- issue 29: unbounded work refused
+    ("i29-sw-grid-huge", "sweep run --out {out} --grid m=0:1:1000000000000", "--grid"),
+    ("i29-an-strip-1000", "animate {csv} --out {out}/a.gif --strip-frames 1000", "--strip-frames"),
+    ("i29-li-duration", "linearize --out {out} --duration 1e4", "--duration"),
+    ("i29-cl-tend-huge", "closed-loop --out {out} --t-end 1e5", "--t-end"),
+    ("i29-sw-tend-huge", "sweep run --plain --out {out} --set t_end=1e5", "--set"),
+    # ---- issue 29: what was silently something else
+    ("i29-ol-param-twice", "open-loop --out {out} --param m=0.3 --param m=0.4", "--param"),
+    (
+        "i29-cl-libcosim-gs",
+        "closed-loop --out {out} --master libcosim --coupling gauss-seidel",
+        "--coupling",
+    ),
+    (
+        "i29-cl-libcosim-der",
+        "closed-loop --out {out} --master libcosim --derivatives",
+        "--derivatives",
+    ),
+    ("i29-sw-plain-workers", "sweep run --out {out} --plain --workers 4", "--workers"),
+    (
+        "i29-sw-plain-scheduler",
+        "sweep run --out {out} --plain --scheduler tcp://h:1",
+        "--scheduler",
+    ),
+    ("i29-an-mp4-twice", "animate {csv} --out {out}/a.gif --mp4 {out}/y.mp4 --no-mp4", "--mp4"),
+    ("i29-cl-h-t-end", "closed-loop --out {out} --h 0.003 --t-end 1", "--t-end"),
+    # ---- issue 29: misleading messages
+    ("i29-cl-h-neg-exp", "closed-loop --out {out} --h -1e-3", "--h"),
+    ("i29-sw-grid-unknown", "sweep run --out {out} --grid mass=0.1:0.3:3", "--grid"),
 ]
 
 
@@ -134,41 +183,112 @@ def _run(args: list[str], timeout=120) -> tuple[subprocess.CompletedProcess, flo
     return p, time.monotonic() - t0
 
 
-def _csv(path: Path, header: str) -> Path:
-    rows = "\n".join(f"{0.1 * k:g},{0.01 * k:g},{3.14159 + 0.01 * k:g}" for k in range(5))
-    path.write_text(header + "\n" + rows + "\n")
+def _csv(path: Path, header: str, rows=None) -> Path:
+    if rows is None:
+        rows = [(0.1 * k, 0.01 * k, 3.14159 + 0.01 * k) for k in range(5)]
+    body = "".join(",".join(map(str, r)) + "\n" for r in rows)
+    path.write_text(header + "\n" + body)
     return path
+
+
+def _files(base: Path) -> dict:
+    """The input files of the cases, by their placeholder."""
+    ok = [(0.1 * k, 0.01 * k, 3.14159) for k in range(5)]
+    return {
+        "csv": _csv(base / "good.csv", "time,x,theta"),
+        "bad": _csv(base / "bad.csv", "time,pos,angle"),
+        "nan": _csv(base / "nan.csv", "time,x,theta", ok[:2] + [(0.2, "nan", 3.1)] + ok[3:]),
+        "back": _csv(base / "back.csv", "time,x,theta", [ok[2], ok[1], ok[0]]),
+        "far": _csv(base / "far.csv", "time,x,theta", ok[:2] + [(0.2, 1e12, 3.1)]),
+        "header": _csv(base / "header.csv", "time,x,theta", []),
+        "text": _csv(base / "text.csv", "time,x,theta", ok[:3] + [(0.3, "abc", 3.1)]),
+        "fmus": paths.fmu_dir(),
+    }
+
+
+def _names_argument(line: str, argument: str) -> bool:
+    """The line names the argument as the argument (`argument --h:`, argparse's
+    `unrecognized arguments: --frobnicate`), not merely somewhere (a file name such as
+    good.csv holds "csv")."""
+    if re.search(rf"\bargument {re.escape(argument)}( \(or [^)]*\))?:", line):
+        return True
+    extra = line.partition("unrecognized arguments: ")[2]
+    return argument in extra.split()
+
+
+def _snapshot(folder: Path) -> dict:
+    """{path: (size, mtime)} of every file under folder."""
+    if not folder.is_dir():
+        return {}
+    return {str(f): (f.stat().st_size, f.stat().st_mtime_ns) for f in folder.rglob("*")}
+
+
+#: what the cases that write to no --out would write into unseen (bench has no --out)
+RESULTS_BEFORE: dict = {}
+RESULTS_AFTER: dict = {}
+
+
+def _prepare(cid: str, out: Path):
+    """The case's own set-up of OUT, where it needs one: a folder where a file is to go."""
+    if cid == "i29-rep-out-dir":
+        (out / "folder.md").mkdir(parents=True)
+    elif cid == "i29-sw-resume-dir":
+        (out / "d.csv").mkdir(parents=True)
 
 
 @pytest.fixture(scope="module")
 def refused(tmp_path_factory, fmu_file):
-    """{case id: (process, its OUT folder)} of every case, run concurrently."""
+    """{case id: (process, its OUT folder, OUT's files before)} of every case, run
+    concurrently."""
     base = tmp_path_factory.mktemp("cli_errors")
-    csv = _csv(base / "good.csv", "time,x,theta")
-    bad = _csv(base / "bad.csv", "time,pos,angle")
+    files = _files(base)
+    RESULTS_BEFORE.update(_snapshot(paths.results_dir()))
 
     def one(case):
         cid, line, _ = case
         out = base / cid / "out"
         out.parent.mkdir()
-        args = [a.format(out=out, csv=csv, bad=bad) for a in line.split()]
-        return cid, (_run(args)[0], out)
+        _prepare(cid, out)
+        words = line.split() if isinstance(line, str) else line
+        args = [a.format(out=out, **files) for a in words]
+        return cid, (_run(args)[0], out, _snapshot(out))
 
     with ThreadPoolExecutor(max_workers=4) as pool:
-        return dict(pool.map(one, CASES))
+        done = dict(pool.map(one, CASES))
+    RESULTS_AFTER.update(_snapshot(paths.results_dir()))
+    return done
 
 
 @pytest.mark.parametrize("cid, line, argument", CASES, ids=[c[0] for c in CASES])
 def test_refused_with_one_line(refused, cid, line, argument):
-    p, out = refused[cid]
+    p, out, before = refused[cid]
     lines = p.stderr.strip().splitlines()
     where = f"{line}\nstdout: {p.stdout}\nstderr: {p.stderr}"
     assert p.returncode == 2, where
     assert "Traceback" not in p.stderr + p.stdout, where
     assert len(lines) == 1, where
     assert lines[0].startswith("pendulum-fmu"), where
-    assert argument in lines[0], where
-    assert not out.exists(), f"{where}\nwrote: {list(out.rglob('*'))}"
+    assert _names_argument(lines[0], argument), where
+    if before:  # (a case that made its OUT: a folder where a file is to go)
+        assert _snapshot(out) == before, f"{where}\nwrote: {list(out.rglob('*'))}"
+    else:
+        assert not out.exists(), f"{where}\nwrote: {list(out.rglob('*'))}"
+
+
+def test_no_case_wrote_into_the_default_results(refused):
+    """The bench cases have no --out: what they would write goes to results/ (and a case
+    whose --out were ignored would write there too)."""
+    assert RESULTS_AFTER == RESULTS_BEFORE, {
+        k: v for k, v in RESULTS_AFTER.items() if RESULTS_BEFORE.get(k) != v
+    }
+
+
+def test_the_argument_check_is_not_met_by_a_file_name():
+    """(issue 25) `"csv" in line` was met by the echoed file name good.csv."""
+    line = "pendulum-fmu animate: argument --out: invalid value '/t/good.csv.gif' (allowed: x)"
+    assert not _names_argument(line, "csv")
+    assert _names_argument("pendulum-fmu animate: argument csv: invalid value 'x'", "csv")
+    assert _names_argument("pendulum-fmu x: unrecognized arguments: --frobnicate 1", "--frobnicate")
 
 
 def test_there_are_enough_cases_for_every_subcommand():

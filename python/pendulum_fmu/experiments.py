@@ -19,6 +19,10 @@ PULSE_WIDTH = 1e-3  # s
 STOP_TIME = 10.0  # s
 INTERVAL = 1e-3  # s, the communication step and output interval
 
+#: communication steps of one run at most: the masters keep every step's values (1e6
+#: steps: about 50 MB; --t-end 1e5 at 1 ms allocated 4.7 GB up front)
+MAX_STEPS = 1_000_000
+
 THETA0 = math.pi + 0.1  # rad, the closed loop's initial angle
 R_STEP_TIME, R_STEP = 1.0, 0.2  # s, m: the reference step
 

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from pendulum_fmu import argtypes, extras, paths
 from pendulum_fmu.admission import check_accepted
-from pendulum_fmu.experiments import THETA0
+from pendulum_fmu.experiments import MAX_STEPS, THETA0
 
 MASTER_CHOICES = ("own", "libcosim", "container", "ssp", "all")
 
@@ -36,7 +36,10 @@ def configure(ap):
     )
     ap.add_argument("--derivatives", action="store_true", help="own master: exchange derivatives")
     ap.add_argument(
-        "--coupling", choices=("jacobi", "gauss-seidel"), default="jacobi", help="own master"
+        "--coupling",
+        choices=("jacobi", "gauss-seidel"),
+        default=None,
+        help="own master (default jacobi)",
     )
     ap.add_argument(
         "--lagged",
@@ -85,12 +88,53 @@ def _given(a) -> str:
     return " ".join(items)
 
 
+def _check_steps(a):
+    """--t-end a whole number of --h steps (a run stops at the last whole step: 0.999 s for
+    --h 0.003 --t-end 1), and not more than MAX_STEPS of them."""
+    if a.t_end < a.h:
+        raise argtypes.UsageError("--t-end", a.t_end, f"a run length >= --h = {a.h:g} s")
+    n = a.t_end / a.h
+    if n > MAX_STEPS:
+        raise argtypes.UsageError(
+            "--t-end", a.t_end, f"at most {MAX_STEPS} steps of --h = {a.h:g} s"
+        )
+    if abs(n - round(n)) > 1e-9 * n:
+        k = max(1, int(n))
+        raise argtypes.UsageError(
+            "--t-end",
+            a.t_end,
+            f"a whole number of --h = {a.h:g} s steps (e.g. {k * a.h:.12g} or "
+            f"{(k + 1) * a.h:.12g})",
+        )
+
+
+def _check_own_options(a):
+    """--derivatives, --coupling and --lagged are options of our own master: refused with a
+    master that does not have them (they were silently ignored)."""
+    given = [
+        flag
+        for flag, on in (
+            ("--derivatives", a.derivatives),
+            ("--coupling", a.coupling is not None),
+            ("--lagged", a.lagged),
+        )
+        if on
+    ]
+    if given and a.master not in ("own", "all"):
+        raise argtypes.UsageError(
+            given[0],
+            "on" if given[0] != "--coupling" else a.coupling,
+            f"only with --master own (or all); {a.master} has its own coupling",
+        )
+    a.coupling = a.coupling or "jacobi"
+
+
 def check(a, masters):
     """Every check of the command line; returns (pendulum's, controller's) parameters."""
     from pendulum_fmu.closed_loop.masters import SSP_STEP
 
-    if a.t_end < a.h:
-        raise argtypes.UsageError("--t-end", a.t_end, f"a run length >= --h = {a.h:g} s")
+    _check_steps(a)
+    _check_own_options(a)
     if "ssp" in masters and abs(a.h - SSP_STEP) > 1e-15:
         raise argtypes.UsageError(
             "--h", a.h, f"{SSP_STEP:g} with --master {a.master} (the SSD's baseStepSize)"

@@ -106,9 +106,15 @@ class RowWriter:
                 f"{self.path}: its columns are not this sweep's; start anew without --resume"
             )
         given = self.cols[1 : self.cols.index("status")]
-        for line in lines[1:]:
+        for number, line in enumerate(lines[1:], start=2):
             if len(line) != len(self.cols):
                 raise ValueError(f"{self.path}: a line of {len(line)} fields, not a sweep's")
+            problem = self._cell_problem(line)
+            if problem:
+                raise ValueError(
+                    f"{self.path}: line {number}: {problem}; not a row this command wrote: "
+                    "start anew without --resume"
+                )
             i = int(line[0])
             case = self.cases[i] if 0 <= i < len(self.cases) else None
             if case is None or any(
@@ -122,6 +128,31 @@ class RowWriter:
         if cut < len(text):  # a line cut short by a lost client: run that case again
             with open(self.path, "r+", encoding="utf-8", newline="") as f:
                 f.truncate(len(text[:cut].encode("utf-8")))
+
+    def _cell_problem(self, line: list[str]) -> str | None:
+        """What is wrong with the cells of a row read back (None: nothing): the index an
+        integer, the status one of STATUSES, every number a number (or empty: a metric the
+        run did not reach), caught True or False."""
+        from pendulum_fmu.sweep.runs import STATUSES
+
+        cell = dict(zip(self.cols, line))
+        if not cell["index"].isdigit():
+            return f"index {cell['index']!r} is not a row number"
+        if cell["status"] not in STATUSES:
+            return f"status {cell['status']!r} is not one of {', '.join(STATUSES)}"
+        for k, v in cell.items():
+            if k in TEXT or k in ("index", "status") or v == "":
+                continue
+            if k == "caught":
+                if v not in ("True", "False"):
+                    return f"caught {v!r} is not True or False"
+                continue
+            try:
+                float(v)
+            except ValueError:
+                if v not in ("True", "False"):  # (a Boolean parameter)
+                    return f"{k} {v!r} is not a number"
+        return None
 
     def write(self, row) -> bool:
         """Append the row and flush; False (nothing written) when its case is already in."""
