@@ -41,7 +41,8 @@ def plot(path, res, title_extra=""):
     ax3.set_xlabel("time [s]")
     for ax in (ax1, ax2, ax3):
         ax.grid(True, which="major", alpha=0.5)
-    ax3.set_xlim(t[0], t[-1])
+    if t[-1] > t[0]:  # (a run the FMU ended at t = 0 has one point)
+        ax3.set_xlim(t[0], t[-1])
     fig.align_ylabels()
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -60,7 +60,14 @@ def configure(ap):
     add("--t-end", default=None, help="run length (s)")
     sub = ap.add_subparsers(dest="study", required=True)
     for name, st in STUDIES.items():
-        p = sub.add_parser(name, parents=[common], help=st.help, description=st.help + ".")
+        p = sub.add_parser(
+            name,
+            parents=[common],
+            help=st.help,
+            description=st.help + ".",
+            epilog=paths.where(),
+            formatter_class=argparse.RawDescriptionHelpFormatter,
+        )
         p.set_defaults(prog=p.prog)
         p.add_argument(
             "--n",
@@ -90,6 +97,8 @@ def configure(ap):
         parents=[common],
         help="any grid or random sample",
         description="Any grid (--grid) or seeded random sample (--sample).",
+        epilog=paths.where(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     gen.set_defaults(prog=gen.prog)
     gen.add_argument(

@@ -1,0 +1,1 @@
+"""Tools around InvertedPendulum.fmu and StateFeedback.fmu."""
