@@ -23,7 +23,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from pendulum_fmu import paths
@@ -95,6 +95,7 @@ def check_contract(argv: list[str], out: Path, inputs: Path):
             except SystemExit as e:  # argparse's own exits (--help: 0, an error: 2)
                 rc = e.code
     seconds = time.monotonic() - t0
+    event(f"exit {rc}")  # (--hypothesis-show-statistics: how many ran, failed, were refused)
     err = se.getvalue()
     lines = [line for line in err.splitlines() if line.strip()]
     where = f"{argv}\nrc {rc}, {seconds:.1f} s\nstdout: {so.getvalue()[-1500:]}\nstderr: {err}"
@@ -205,25 +206,28 @@ def test_closed_loop(files, data):
 
 COLUMNS = ["time", "x", "theta", "phi", "F", "pos", ""]
 CELLS = ["0", "0.1", "-0.2", "3.14", "nan", "inf", "1e12", "abc", "", "1e-300"]
+CLEAN = ["0", "0.1", "-0.2", "3.14", "1e-300", "-1e5"]
 
 
 @st.composite
 def result_csv(draw):
-    header = draw(st.lists(st.sampled_from(COLUMNS), min_size=0, max_size=5))
-    if draw(st.booleans()):
-        header = ["time", "x", "theta", *header]
-    n = draw(st.integers(0, 6))
-    times = draw(st.sampled_from(["increasing", "decreasing", "equal", "cells", "wide"]))
+    if draw(st.booleans()):  # a file the command takes (numbers, time increasing), mostly
+        header, n, times, cells_of = ["time", "x", "theta"], draw(st.integers(1, 6)), "", CLEAN
+    else:
+        header = draw(st.lists(st.sampled_from(COLUMNS), min_size=0, max_size=5))
+        if draw(st.booleans()):
+            header = ["time", "x", "theta", *header]
+        n = draw(st.integers(0, 6))
+        times = draw(st.sampled_from(["increasing", "decreasing", "equal", "cells", "wide"]))
+        cells_of = CELLS
     rows = []
     for k in range(n):
-        cells = [draw(st.sampled_from(CELLS)) for _ in header]
+        cells = [draw(st.sampled_from(cells_of)) for _ in header]
         if header and header[0] == "time" and times != "cells":
-            t = {"increasing": 0.05 * k, "decreasing": 1 - 0.05 * k, "equal": 0.0}.get(
-                times, 1e8 * k
-            )
+            t = {"decreasing": 1 - 0.05 * k, "equal": 0.0, "wide": 1e8 * k}.get(times, 0.05 * k)
             cells[0] = repr(t)
         rows.append(",".join(cells))
-    if draw(st.booleans()) and rows:
+    if cells_of is CELLS and draw(st.booleans()) and rows:
         rows[-1] += ",extra"
     return ",".join(header) + "\n" + "".join(r + "\n" for r in rows)
 

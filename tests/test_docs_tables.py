@@ -104,9 +104,7 @@ def test_every_variable_has_its_row(xml):
             assert start is None, name
         units = [u.strip() for u in row["unit"].split(",")]
         unit, display = unit_of(units[i] if len(units) == n else units[0])
-        assert unit == v.get("unit"), name
-        if display is not None or n == 1:
-            assert display == v.get("displayUnit"), name
+        assert (unit, display) == (v.get("unit"), v.get("displayUnit")), name
 
 
 def test_every_parameter_has_its_row(xml):
