@@ -106,7 +106,7 @@ CASES = [
     ("sw-set-abc", "sweep run --out {out} --set phi0=abc", "--set"),
     ("sw-set-unknown", "sweep run --out {out} --set nope=1", "--set"),
     ("sw-set-guard", "sweep run --out {out} --set guard=2", "--set"),
-    ("sw-twice", "sweep run --out {out} --grid phi0=0:0.1:2 --set phi0=0.1", "--set"),
+    ("sw-twice", "sweep run --out {out} --grid phi0=0:0.1:2 --set phi0=0.1", "--grid"),
     ("sw-range-ab", "sweep run --out {out} --sample 2 --range phi0=1:-1", "--range"),
     ("sw-scheduler-bad", "sweep run --out {out} --scheduler nonsense", "--scheduler"),
     # ---- sweep roa / robustness
@@ -293,7 +293,8 @@ def test_the_argument_check_is_not_met_by_a_file_name():
 
 def test_there_are_enough_cases_for_every_subcommand():
     two = ("sweep", "bench")  # commands of two words
-    words = {" ".join(c[1].split()[: 2 if c[1].startswith(two) else 1]) for c in CASES}
+    lines = [c[1].split() if isinstance(c[1], str) else c[1] for c in CASES]
+    words = {" ".join(w[: 2 if w[0] in two else 1]) for w in lines}
     assert len(CASES) >= 40
     for command in ("open-loop", "closed-loop", "animate", "linearize"):
         assert command in words

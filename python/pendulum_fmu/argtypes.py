@@ -237,6 +237,18 @@ def output_folder(path, argument: str = "--out") -> Path:
     return p
 
 
+def _path_text(text) -> Path:
+    """A path as given on the command line; "" refused (Path("") would be the current
+    folder: a command given --out "" wrote into it)."""
+    if str(text).strip() == "":
+        raise UsageError("", text, "a path (for the current folder: .)")
+    return Path(text)
+
+
+#: argparse type of --out, --strip, --mp4, ...: a path, not ""
+path = arg_type(_path_text, "path")
+
+
 def output_file(path, suffix: str, argument: str) -> Path:
     """A file to write, of the kind its suffix names (the writers go by it), in an output
     folder; not a folder itself."""

@@ -171,7 +171,7 @@ def configure(ap):
     ap.formatter_class = argparse.RawDescriptionHelpFormatter
     names = [s.name for s in SECTIONS]
     ap.add_argument(
-        "--out", type=Path, default=paths.REPO / "docs" / "figures.md", help="%(default)s"
+        "--out", type=argtypes.path, default=paths.REPO / "docs" / "figures.md", help="%(default)s"
     )
     ap.add_argument("--only", action="append", choices=names, help="run only these sections")
     ap.add_argument("--cargo", action="store_true", help="also the Rust benchmarks (minutes)")

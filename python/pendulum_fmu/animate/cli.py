@@ -4,7 +4,6 @@ PNG of a result CSV; see pendulum_fmu.animate."""
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from pendulum_fmu import argtypes, paths
 from pendulum_fmu.animate.drawing import (
@@ -26,8 +25,10 @@ def configure(ap):
 
     ap.description = package.__doc__
     ap.formatter_class = argparse.RawDescriptionHelpFormatter
-    ap.add_argument("csv", type=Path, help="result CSV (time, x, theta or phi [, F])")
-    ap.add_argument("--out", type=Path, default=None, help="GIF to write (default: CSV with .gif)")
+    ap.add_argument("csv", type=argtypes.path, help="result CSV (time, x, theta or phi [, F])")
+    ap.add_argument(
+        "--out", type=argtypes.path, default=None, help="GIF to write (default: CSV with .gif)"
+    )
     ap.add_argument(
         "--l",
         type=argtypes.positive,
@@ -64,14 +65,18 @@ def configure(ap):
         help=f"at most this many frames, 2 to {MAX_FRAMES} (default 600; when the run is "
         "longer, the frames spread over it and it no longer plays in real time)",
     )
-    ap.add_argument("--strip", type=Path, default=None, help="strip PNG (default OUT_strip.png)")
+    ap.add_argument(
+        "--strip", type=argtypes.path, default=None, help="strip PNG (default OUT_strip.png)"
+    )
     ap.add_argument(
         "--strip-frames",
         type=argtypes.count(1, MAX_STRIP_FRAMES),
         default=8,
         help=f"frames of the strip, 1 to {MAX_STRIP_FRAMES} (default 8)",
     )
-    ap.add_argument("--mp4", type=Path, default=None, help="MP4 to write (default OUT with .mp4)")
+    ap.add_argument(
+        "--mp4", type=argtypes.path, default=None, help="MP4 to write (default OUT with .mp4)"
+    )
     ap.add_argument("--no-mp4", action="store_true")
     ap.add_argument("--no-gif", action="store_true")
 

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from pendulum_fmu import argtypes, extras, paths
 from pendulum_fmu.admission import check_accepted
@@ -52,7 +51,10 @@ def configure(ap):
         ap, help="a parameter of the pendulum or the controller, by name (repeatable)"
     )
     ap.add_argument(
-        "--out", type=Path, default=paths.results_dir(), help="output folder (default: results/)"
+        "--out",
+        type=argtypes.path,
+        default=paths.results_dir(),
+        help="output folder (default: results/)",
     )
 
 

@@ -65,7 +65,7 @@ def configure(ap):
     )
     ap.add_argument(
         "--out",
-        type=Path,
+        type=argtypes.path,
         default=paths.results_dir() / "linear",
         help="output folder (default: %(default)s)",
     )

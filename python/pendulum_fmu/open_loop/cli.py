@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from pendulum_fmu import argtypes, extras, paths
 from pendulum_fmu.admission import check_accepted
@@ -45,7 +44,10 @@ def configure(ap):
         help="FMU file (default: %(default)s)",
     )
     ap.add_argument(
-        "--out", type=Path, default=paths.results_dir(), help="output folder (default: %(default)s)"
+        "--out",
+        type=argtypes.path,
+        default=paths.results_dir(),
+        help="output folder (default: %(default)s)",
     )
     ap.add_argument(
         "--relative-tolerance",

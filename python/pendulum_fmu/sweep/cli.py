@@ -8,7 +8,6 @@ a refused argument (one line on stderr, nothing written)."""
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from pendulum_fmu import argtypes, paths
 from pendulum_fmu.experiments import MAX_STEPS
@@ -36,7 +35,12 @@ def configure(ap):
         action="store_true",
         help="no Dask: one process, the runs one by one (not with --workers, --scheduler)",
     )
-    add("--out", type=Path, default=paths.results_dir(), help="output folder (default results/)")
+    add(
+        "--out",
+        type=argtypes.path,
+        default=paths.results_dir(),
+        help="output folder (default results/)",
+    )
     add("--traces", action="store_true", help="also write each run's trajectory CSV")
     add(
         "--resume",
