@@ -13,6 +13,9 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
+
+import numpy as np
 
 from pendulum_fmu import argtypes, extras, paths
 from pendulum_fmu.admission import check_accepted
@@ -222,14 +225,21 @@ def command(a) -> int:
     if noise:
         print("note: " + NOISE_NOTE.format(n=noise))
     if results:
+        note = ""
+        # the reference over the part that ran (a falling, diverging loop took scipy minutes
+        # past the FMU's discard), without its overflow warnings (one line per failure)
+        end = a.h * round(max(res.t[-1] for res in results.values()) / a.h)
         try:
-            reference = monolithic(a.h, a.t_end, pp, cp)
+            with warnings.catch_warnings(), np.errstate(all="ignore"):
+                warnings.simplefilter("ignore")
+                reference = monolithic(a.h, max(end, a.h), pp, cp)
         except RuntimeError as e:  # the reference integration gave up (a falling pendulum)
+            note = f"the monolithic reference gave up ({e})"
             print(f"note: no monolithic reference ({e}): the figure shows no differences")
             reference = None
         png = a.out / "closed_loop.png"
         extra = "".join(f", {k} = {v:g}" for k, v in {**pp, **cp}.items())
         with paths.replacing(png) as tmp:
-            plot(results, tmp, reference, extra)
+            plot(results, tmp, reference, extra, note)
         print(f"wrote {png}")
     return rc
