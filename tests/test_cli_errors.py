@@ -173,13 +173,15 @@ CASES = [
 
 
 def _run(args: list[str], timeout=120) -> tuple[subprocess.CompletedProcess, float]:
+    """The finished process (a case that outlives the timeout is killed and fails alone, with
+    the return code "timeout": unbounded work is a failure of that case)."""
     t0 = time.monotonic()
-    p = subprocess.run(
-        [sys.executable, "-m", "pendulum_fmu", *args],
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-    )
+    cmd = [sys.executable, "-m", "pendulum_fmu", *args]
+    try:
+        p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired as e:
+        out, err = (x.decode() if isinstance(x, bytes) else (x or "") for x in (e.stdout, e.stderr))
+        p = subprocess.CompletedProcess(cmd, f"timeout after {timeout} s", out, err)
     return p, time.monotonic() - t0
 
 

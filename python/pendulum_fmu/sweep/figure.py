@@ -9,6 +9,14 @@ import numpy as np
 
 from pendulum_fmu.sweep.cases import inputs
 
+#: a metric's unit is that of this input (whose unit comes from the pendulum's variables)
+METRIC_UNIT_OF = {
+    **dict.fromkeys(("x_end", "max_abs_x"), "x0"),
+    **dict.fromkeys(("phi_end", "max_abs_phi", "theta_end"), "phi0"),
+    **dict.fromkeys(("F_end", "max_abs_F"), "pulse"),
+    **dict.fromkeys(("t_reached", "settling_time"), "h"),
+}
+
 
 def grid_axes(rows, xkey, ykey):
     xs = sorted({float(r[xkey]) for r in rows})
@@ -34,10 +42,16 @@ def grid_values(rows, xkey, ykey, metric, statuses=("ok", "discard", "diverged")
 
 
 def _edges(c):
+    """The cells' edges around the grid values c; an axis of positive values (a mass, a
+    length) keeps its cells at or above 0 (two values 0.05 and 0.8 drew cells from -0.33)."""
     if c.size == 1:
-        return np.array([c[0] - 0.5, c[0] + 0.5])
-    mid = (c[1:] + c[:-1]) / 2
-    return np.concatenate([[c[0] - (mid[0] - c[0])], mid, [c[-1] + (c[-1] - mid[-1])]])
+        e = np.array([c[0] - 0.5, c[0] + 0.5])
+    else:
+        mid = (c[1:] + c[:-1]) / 2
+        e = np.concatenate([[c[0] - (mid[0] - c[0])], mid, [c[-1] + (c[-1] - mid[-1])]])
+    if c[0] > 0 and e[0] < 0:
+        e[0] = 0.0
+    return e
 
 
 def heatmap(rows, xkey, ykey, panels, path, title="", units=None):
@@ -56,6 +70,9 @@ def heatmap(rows, xkey, ykey, panels, path, title="", units=None):
     from matplotlib.colors import ListedColormap, LogNorm
 
     for ax, (metric, label, cmap, vmin, vmax, *rest) in zip(axes[0], panels):
+        unit = units.get(METRIC_UNIT_OF.get(metric, ""))
+        if label == metric and unit:  # a bare metric name: its unit, from the FMU's
+            label = f"{metric} [{unit}]"
         _, _, Z = grid_values(rows, xkey, ykey, metric, *rest)
         norm = None
         if vmin == "log":  # a metric over decades: a logarithmic colour scale
