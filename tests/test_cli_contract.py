@@ -11,6 +11,7 @@ message, the model's equilibria (theta = pi is upright), a file's mode by the um
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import stat
 import subprocess
@@ -144,10 +145,15 @@ def test_without_a_repository_the_current_folder(tmp_path, monkeypatch, capsys):
 def test_pip_install_finds_the_fmus_in_the_current_folder(tmp_path, fmu_file):
     """`pip install .` (not editable) into a folder of its own: the installed command,
     run from a folder whose target/fmu holds the FMUs, finds them and writes ./results."""
-    site = tmp_path / "site"
+    site, src = tmp_path / "site", tmp_path / "src"
+    src.mkdir()  # a copy of the sources: the build leaves build/ and *.egg-info beside them
+    shutil.copy(paths.REPO / "pyproject.toml", src)
+    shutil.copytree(
+        paths.REPO / "python", src / "python", ignore=shutil.ignore_patterns("*.egg-info")
+    )
     build = subprocess.run(
         [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation"]
-        + ["--target", str(site), str(paths.REPO)],
+        + ["--target", str(site), str(src)],
         capture_output=True,
         text=True,
         timeout=300,

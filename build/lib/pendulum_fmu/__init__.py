@@ -1,1 +1,0 @@
-"""Tools around InvertedPendulum.fmu and StateFeedback.fmu."""
