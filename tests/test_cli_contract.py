@@ -11,6 +11,7 @@ message, the model's equilibria (theta = pi is upright), a file's mode by the um
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import signal
 import stat
@@ -197,9 +198,13 @@ LONG = {
     "closed-loop": ["closed-loop", "--t-end", "1000"],
     "linearize": ["linearize", "--duration", "60"],
     "animate": ["animate", "{csv}", "--out", "{out}/a.gif", "--max-frames", "5000", "--no-mp4"],
-    "sweep-plain": ["sweep", "run", "--plain", "--name", "s", "--grid", "phi0=0:0.2:40"],
-    "sweep-dask": ["sweep", "run", "--workers", "1", "--name", "s", "--grid", "phi0=0:0.2:40"],
+    "sweep-plain": ["sweep", "run", "--plain", "--name", "s", "--grid", "phi0=-0.2:0.2:400"],
+    "sweep-dask": ["sweep", "run", "--workers", "1", "--name", "s", "--grid", "phi0=-0.2:0.2:400"],
 }
+
+
+#: a progress line of pendulum_fmu.progress: "sweep: 48/400 runs [00:04<00:29, ...]"
+PROGRESS = re.compile(r"^\w+: .*\[\d+:\d\d<")
 
 
 def _interrupt(args, out: Path, delay: float):
@@ -250,8 +255,9 @@ def test_ctrl_c_is_one_line_and_exit_130(interrupted, key):
     assert running, f"it ended before Ctrl-C: {where}"
     assert rc == 130, where
     assert "Traceback" not in stderr + stdout, where
-    lines = _lines(stderr)
+    lines = [x for x in _lines(stderr) if not PROGRESS.match(x)]  # (the sweep's progress)
     assert len(lines) == 1 and "interrupted (Ctrl-C)" in lines[0], where
+    assert "interrupted" in _lines(stderr)[-1], where
     assert seconds < 30, f"{seconds:.0f} s to stop"
     left = [f.name for f in out.rglob(".*")] if out.exists() else []
     assert not left, f"temporary files left: {left}"

@@ -51,17 +51,33 @@ def connect(address: str, timeout: float = CONNECT_TIMEOUT):
 
 
 def local_cluster(workers=2):
+    """A LocalCluster of `workers` single-threaded worker processes that ignore Ctrl-C.
+
+    A terminal's Ctrl-C goes to every process of the foreground group, the workers and
+    their nannies too, and each printed its KeyboardInterrupt traceback.  A process started
+    while SIGINT is ignored keeps ignoring it (Python and asyncio install their handler only
+    where SIGINT has its default), so the cluster is started with SIGINT ignored: Ctrl-C
+    reaches the command alone, which stops and closes the cluster.  (A Ctrl-C during those
+    seconds of start-up is lost.)"""
     import logging
+    import signal
+    import threading
 
     from distributed import LocalCluster
 
-    return LocalCluster(
-        n_workers=workers,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=None,
-        silence_logs=logging.WARNING,
-    )
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        return LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.WARNING,
+        )
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
 
 
 def run_sweep(
@@ -169,9 +185,27 @@ def run_sweep(
             if progress is not None:
                 progress.update(len(cases) - len(todo) + len(rows), f"{n_workers} workers")
         return [rows[i] for i in sorted(rows)]
+    except KeyboardInterrupt:
+        _errors_only_on(client)  # (the workers' warnings as they shut down: after our line)
+        raise
     finally:
         for o in own:
             o.close()
+
+
+def _errors_only():
+    """(on a worker) Log only errors from now on: its shutdown's warnings are no news."""
+    import logging
+
+    for name in ("distributed", "pendulum_fmu"):
+        logging.getLogger(name).setLevel(logging.ERROR)
+
+
+def _errors_only_on(client):
+    try:
+        client.run(_errors_only)
+    except Exception:  # a worker already gone: nothing of it to quiet
+        pass
 
 
 def run_plain(
