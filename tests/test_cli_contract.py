@@ -343,3 +343,17 @@ def test_help_says_where_fmus_and_outputs_are(capsys):
             main([*command, "--help"])
         text = capsys.readouterr().out
         assert "FMUs: " in text and "Outputs: " in text, command
+
+
+def test_a_closed_loop_that_runs_away_is_one_line_in_bounded_time(tmp_path, fmu_file):
+    """m = 0.1 kg (half the design's): the loop runs away (x to -7e5 m) and the FMU ends
+    it; before, scipy's reference integrated the runaway for minutes and its RuntimeWarning
+    and "larger nsteps" came after the line."""
+    t0 = time.monotonic()
+    p = _run(["closed-loop", "--param", "m=0.1", "--out", tmp_path], timeout=240)
+    seconds = time.monotonic() - t0
+    assert p.returncode == 1, p.stdout + p.stderr
+    lines = _lines(p.stderr)
+    assert len(lines) == 1 and lines[0].startswith("pendulum-fmu closed-loop: master own"), lines
+    assert seconds < 120
+    assert (tmp_path / "closed_loop_own.csv").is_file() and (tmp_path / "closed_loop.png").is_file()

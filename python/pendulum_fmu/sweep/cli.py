@@ -21,6 +21,15 @@ MAX_N = 1000  # grid points per axis of roa and robustness (MAX_N ** 2 = MAX_CAS
 def configure(ap):
     ap.formatter_class = argparse.RawDescriptionHelpFormatter
     ap.epilog = "Inputs, metrics and statuses: python -m pydoc pendulum_fmu.sweep"
+    common = _common()
+    sub = ap.add_subparsers(dest="study", required=True)
+    for name, st in STUDIES.items():
+        _add_study(sub, common, name, st)
+    _add_run(sub, common)
+
+
+def _common() -> argparse.ArgumentParser:
+    """The options of every study: execution, output, the fixed inputs."""
     common = argparse.ArgumentParser(add_help=False)
     add = common.add_argument
     add(
@@ -62,40 +71,47 @@ def configure(ap):
     )
     add("--h", default=None, help="communication step (s)")
     add("--t-end", default=None, help="run length (s)")
-    sub = ap.add_subparsers(dest="study", required=True)
-    for name, st in STUDIES.items():
-        p = sub.add_parser(
-            name,
-            parents=[common],
-            help=st.help,
-            description=st.help + ".",
-            epilog=paths.where(),
-            formatter_class=argparse.RawDescriptionHelpFormatter,
-        )
-        p.set_defaults(prog=p.prog)
+    return common
+
+
+def _add_study(sub, common, name, st):
+    """roa or robustness: an n x n grid over the study's two axes."""
+    p = sub.add_parser(
+        name,
+        parents=[common],
+        help=st.help,
+        description=st.help + ".",
+        epilog=paths.where(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.set_defaults(prog=p.prog)
+    p.add_argument(
+        "--n",
+        type=argtypes.count(2, MAX_N),
+        default=12,
+        help=f"grid points per axis, 2 to {MAX_N} (default 12)",
+    )
+    for axis, (lo, hi) in st.axes.items():
         p.add_argument(
-            "--n",
-            type=argtypes.count(2, MAX_N),
-            default=12,
-            help=f"grid points per axis, 2 to {MAX_N} (default 12)",
+            f"--{axis}",
+            default=f"{lo:g}:{hi:g}",
+            help=f"the range a:b of {axis} (default %(default)s)",
         )
-        for axis, (lo, hi) in st.axes.items():
-            p.add_argument(
-                f"--{axis}",
-                default=f"{lo:g}:{hi:g}",
-                help=f"the range a:b of {axis} (default %(default)s)",
-            )
+    p.add_argument(
+        "--phi-max",
+        default=st.fixed["phiMax"],
+        help="the pendulum's fell bound phiMax (rad, default %(default)s)",
+    )
+    if "Fmax" in st.fixed:
         p.add_argument(
-            "--phi-max",
-            default=st.fixed["phiMax"],
-            help="the pendulum's fell bound phiMax (rad, default %(default)s)",
+            "--fmax",
+            default=st.fixed["Fmax"],
+            help="controller force limit (N, default %(default)s; 0: none)",
         )
-        if "Fmax" in st.fixed:
-            p.add_argument(
-                "--fmax",
-                default=st.fixed["Fmax"],
-                help="controller force limit (N, default %(default)s; 0: none)",
-            )
+
+
+def _add_run(sub, common):
+    """sweep run: any grid or seeded random sample."""
     gen = sub.add_parser(
         "run",
         parents=[common],

@@ -77,8 +77,14 @@ def execute(study: Study) -> tuple[list[dict], int]:
     finally:
         if client is not None:
             client.close()
-    wall = time.perf_counter() - t0
-    rows = read_csv(out.csv)  # every run: those of this call and those resumed
+    return _report(study, skip, time.perf_counter() - t0)
+
+
+def _report(study: Study, skip: set, wall: float) -> tuple[list[dict], int]:
+    """The rows of the CSV (every run: those of this call and those resumed), the summary on
+    stdout, the heat map, the failures on stderr; (rows, exit code)."""
+    cases, out = study.cases, study.output
+    rows = read_csv(out.csv)
     missing = len(cases) - len(rows)
     done = len(cases) - len(skip) - missing
     print(
