@@ -109,17 +109,7 @@ def run_sweep(
     to `retries` times, then its cases are left out of the result (run them with --resume).
     progress: a pendulum_fmu.progress.Progress (runs done, the live workers); it also gets a
     note when no worker has been connected for idle_warning seconds."""
-    from distributed import Client
-
-    own = []
-    if client is None:
-        if scheduler:
-            client = connect(scheduler)
-        else:
-            cluster = local_cluster(workers)
-            own.append(cluster)
-            client = Client(cluster)
-        own.insert(0, client)
+    client, own = _client_for(client, scheduler, workers)
     try:
         name = prepare_client(client, pendulum_fmu, controller_fmu)
         skip = set(skip)
@@ -155,33 +145,11 @@ def run_sweep(
                     if tries < retries and client.status == "running":
                         submit(chunk, tries + 1)
                     continue
-                try:
-                    got = fut.result()
-                except Exception as e:  # the task as a whole: KilledWorker, ...
-                    got = [failed_row(cases[i], f"task: {type(e).__name__}: {e}") for i in chunk]
-                for i, row in zip(chunk, got, strict=True):
-                    row["index"] = i
-                    if i not in rows:  # exactly one row per case
-                        rows[i] = row
-                        if on_row is not None:
-                            on_row(row)
+                _collect(fut, chunk, cases, rows, on_row)
             if fut is None or progress is not None:
-                try:
-                    n_workers = len(client.nthreads())
-                except Exception:  # the scheduler is gone: the futures will be cancelled
-                    n_workers = 0
-                now = time.monotonic()
-                idle_since = None if n_workers else (idle_since or now)
-                if idle_since is not None and now - idle_since >= idle_warning:
-                    note = (
-                        f"no worker connected for {now - idle_since:.0f} s; {len(pending)} "
-                        "task(s) wait (start a worker; or stop, and later --resume)"
-                    )
-                    if progress is not None:
-                        progress.note(note)
-                    else:
-                        print(note, file=sys.stderr)
-                    idle_since = now
+                n_workers, idle_since = _workers_now(
+                    client, idle_since, idle_warning, len(pending), progress
+                )
             if progress is not None:
                 progress.update(len(cases) - len(todo) + len(rows), f"{n_workers} workers")
         return [rows[i] for i in sorted(rows)]
@@ -206,6 +174,60 @@ def _errors_only_on(client):
         client.run(_errors_only)
     except Exception:  # a worker already gone: nothing of it to quiet
         pass
+
+
+def _client_for(client, scheduler, workers):
+    """(the client to use, what run_sweep made and closes): the client given; else one of
+    the running scheduler at `scheduler`; else one of a new LocalCluster."""
+    from distributed import Client
+
+    own = []
+    if client is None:
+        if scheduler:
+            client = connect(scheduler)
+        else:
+            cluster = local_cluster(workers)
+            own.append(cluster)
+            client = Client(cluster)
+        own.insert(0, client)
+    return client, own
+
+
+def _collect(fut, chunk, cases, rows: dict, on_row):
+    """The rows of a finished task into rows {case index: row}, each case once; a task that
+    failed as a whole (KilledWorker, ...) gives failed rows."""
+    try:
+        got = fut.result()
+    except Exception as e:
+        got = [failed_row(cases[i], f"task: {type(e).__name__}: {e}") for i in chunk]
+    for i, row in zip(chunk, got, strict=True):
+        row["index"] = i
+        if i not in rows:  # exactly one row per case
+            rows[i] = row
+            if on_row is not None:
+                on_row(row)
+
+
+def _workers_now(client, idle_since, idle_warning, waiting, progress):
+    """(workers connected, since when none is): a note when none has been for idle_warning
+    seconds."""
+    try:
+        n_workers = len(client.nthreads())
+    except Exception:  # the scheduler is gone: the futures will be cancelled
+        n_workers = 0
+    now = time.monotonic()
+    idle_since = None if n_workers else (idle_since or now)
+    if idle_since is not None and now - idle_since >= idle_warning:
+        note = (
+            f"no worker connected for {now - idle_since:.0f} s; {waiting} "
+            "task(s) wait (start a worker; or stop, and later --resume)"
+        )
+        if progress is not None:
+            progress.note(note)
+        else:
+            print(note, file=sys.stderr)
+        idle_since = now
+    return n_workers, idle_since
 
 
 def run_plain(
