@@ -20,9 +20,6 @@ LIMIT = 80
 ROOTS = ("python/", "tests/")
 #: (file, function) over the limit, to be split in their own change
 PENDING = {
-    ("python/pendulum_fmu/sweep/cli.py", "configure"),
-    ("python/pendulum_fmu/sweep/cluster.py", "run_sweep"),
-    ("python/pendulum_fmu/sweep/execute.py", "execute"),
     ("tests/test_compliance.py", "archive_problems"),
     ("tests/test_interface.py", "test_model_description_contract"),
     ("tests/test_sweep_cluster.py", "test_sweep_survives_lost_and_added_workers"),
