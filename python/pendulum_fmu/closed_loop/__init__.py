@@ -31,9 +31,10 @@ Masters
 A failing step: --fmax 1 --phi-max 0.5 (the force limit lets the pendulum fall, the
 pendulum's DoStep returns fmi2Discard past 0.5 rad; each master reports it as a status).
 
-The command writes OUT/closed_loop_<master>.csv (time,x,phi,F) and OUT/closed_loop.png (cart
-position, each master's difference from the monolithic reference on a log scale, and F; with
---master all, every master in one figure), and prints
+The command writes OUT/closed_loop_<master>.csv (time,x,phi,F; of the part that ran when a
+master ended early) and OUT/closed_loop.png (cart position, phi, each master's difference
+from the monolithic reference on a log scale, and F; a dotted line where a run ended early;
+with --master all, every master in one figure), and prints
 settling figures: the 2 % settling time of x after the r step, the overshoot, final x and
 max |phi| after 4 s.  Exit status 0 when the run ended OK, 1 when a step failed.
 

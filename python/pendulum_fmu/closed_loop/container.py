@@ -15,6 +15,17 @@ from pendulum_fmu.experiments import R_STEP, R_STEP_TIME, step_input
 from pendulum_fmu.master import Result
 
 
+def _part_that_ran(recorder):
+    """(t, x, phi, F) of the steps fmpy's recorder kept before the step that failed (empty
+    arrays when none did): the CSV of the part that ran, as --help promises."""
+    if recorder is None or not recorder.rows:
+        empty = np.array([])
+        return empty, empty, empty, empty
+    names = [c[0] for c in recorder.cols]
+    data = np.array([tuple(r) for r in recorder.rows], dtype=float)
+    return tuple(data[:, names.index(n)] for n in ("time", "x", "phi", "F"))
+
+
 def run_container(exp: Experiment, fmu=None) -> Result:
     """Simulate the container FMU with fmpy.simulate_fmu (output interval h).  A failing
     inner step makes fmpy raise (FMICallException); it is returned as status "error" or
@@ -26,10 +37,12 @@ def run_container(exp: Experiment, fmu=None) -> Result:
     if own:
         tmp = Path(tempfile.mkdtemp(prefix="closed_loop_container_"))
         fmu = build_container(tmp / "ClosedLoopContainer.fmu", exp)
-    reached = [0.0]
+    reached, kept = [0.0], []
 
     def step_finished(time, recorder):
         reached[0] = time
+        if not kept:
+            kept.append(recorder)
         return True
 
     try:
@@ -43,15 +56,16 @@ def run_container(exp: Experiment, fmu=None) -> Result:
             step_finished=step_finished,
         )
     except FMICallException as e:
-        nan = np.array([])
+        t, x, phi, F = _part_that_ran(kept[0] if kept else None)
+        nan = np.full(t.size, np.nan)
         return Result(
-            t=nan,
-            x=nan,
+            t=t,
+            x=x,
             v=nan,
             theta=nan,
             omega=nan,
-            phi=nan,
-            F=nan,
+            phi=phi,
+            F=F,
             status="discard" if e.status == 2 else "error",
             message=str(e),
             failed_at=reached[0],

@@ -66,7 +66,7 @@ Commands (results/ by default; each prints a summary):
   #     Fmax = 20 N, phiMax = 1.2 rad as the "fell" bound): results/roa.csv, results/roa.png
   pendulum-fmu sweep roa [--n 12] [--phi0 -1.0:1.0] [--omega0 -5:5] [--fmax 20]
   # (b) robustness over pendulum mass m x length l (12 x 12, 0.2 m step at 0.5 s, 5 s at 5 ms):
-  #     2 % settling time and peak |F|: results/robustness.csv, results/robustness.png
+  #     2 % settling time and the control effort: results/robustness.csv, robustness.png
   pendulum-fmu sweep robustness [--n 12] [--m 0.05:0.8] [--l 0.1:0.6]
   # any sweep: grid axes (a:b:n linspace, or a,b,c), or --sample N random draws (seeded)
   pendulum-fmu sweep run --grid phi0=-0.5:0.5:5 --grid Fmax=10,20,40 --set t_end=4 --name mine

@@ -230,7 +230,7 @@ STUDIES = {
     "robustness": NamedStudy(
         {"m": (0.05, 0.8), "l": (0.1, 0.6)},
         {"phi0": 0.0, "r": 0.2, "r_time": 0.5, "phiMax": 1.2},
-        "settling time and peak force of the LQR loop over m x l",
+        "settling time and control effort (the integral of F^2) of the LQR loop over m x l",
     ),
 }
 

@@ -223,7 +223,7 @@ def describe(a) -> Study:
             draws = random_cases(ranges, a.sample, a.seed)
             cases = [{**c, **d} for c in cases for d in draws]
         if len(grid) == 2 and not a.sample:
-            figure = Figure(tuple(grid), _run_panels(a.mode))
+            figure = Figure(tuple(grid), _run_panels(fixed["mode"]))
         name = a.name
     for c in cases:
         check_case(c, known, seen)
@@ -238,8 +238,16 @@ def describe(a) -> Study:
 
 
 def _run_panels(mode):
-    metric = "max_abs_phi" if mode == "closed" else "x_end"
-    return [(metric, metric, "viridis", None, None)]
+    """The heat map of a 2-D `sweep run` grid.  Closed loop: caught, and the settling time of
+    the runs that completed; open loop: x_end of the runs that completed (a run the guard
+    ended has x_end near the guard's 100 m, which swamped the scale).  (The mode was read
+    from --mode only: a closed loop without --mode got the open loop's x_end.)"""
+    if mode == "closed":
+        return [
+            ("caught", "caught", ["#d73027", "#1a9850"], 0, 1),
+            ("settling_time", "2 % settling time of x [s]", "viridis_r", None, None, ("ok",)),
+        ]
+    return [("x_end", "x_end", "viridis", None, None, ("ok",))]
 
 
 def _study_figure(study: str, s: dict) -> Figure:
