@@ -357,3 +357,22 @@ def test_a_closed_loop_that_runs_away_is_one_line_in_bounded_time(tmp_path, fmu_
     assert len(lines) == 1 and lines[0].startswith("pendulum-fmu closed-loop: master own"), lines
     assert seconds < 120
     assert (tmp_path / "closed_loop_own.csv").is_file() and (tmp_path / "closed_loop.png").is_file()
+
+
+def test_the_container_master_keeps_the_part_that_ran(tmp_path, fmu_file):
+    """--h 0.5: the pendulum refuses a step at t = 1 s (its step budget); --help promises the
+    CSV of the part that ran, and there was none."""
+    p = _run(["closed-loop", "--master", "container", "--h", "0.5", "--out", tmp_path])
+    assert p.returncode == 1, p.stdout + p.stderr
+    assert "Traceback" not in p.stderr
+    import numpy as np
+
+    d = np.genfromtxt(tmp_path / "closed_loop_container.csv", delimiter=",", names=True)
+    assert d["time"].tolist() == [0.0, 0.5, 1.0]  # the steps before the one refused
+
+
+def test_robustness_help_says_control_effort(capsys):
+    with pytest.raises(SystemExit):
+        main(["sweep", "--help"])
+    text = capsys.readouterr().out
+    assert "control effort" in text and "peak force" not in text
