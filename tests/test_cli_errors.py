@@ -426,3 +426,21 @@ def test_own_master_terminates_only_where_allowed(tmp_path, fmu_file):
     assert p.returncode == 1, p.stdout + p.stderr
     assert "discard" in p.stdout
     assert "not allowed" not in p.stdout + p.stderr, p.stdout + p.stderr
+
+
+#: (case id, what its line must say): the misleading lines of issue 29
+SAYS = {
+    "i29-li-fmi3": "an FMI 2.0 FMU (this one is FMI 3.0",  # not "lacks directional derivatives"
+    "i29-cl-h-neg-exp": "invalid value '-1e-3'",  # not argparse's "expected one argument"
+    "i29-sw-grid-unknown": "mass is not an input",
+    "i29-an-text": "line 5: 'abc' is not a number",  # (the header is line 1; was one off)
+    "i29-an-header": "no data rows",
+    "i29-ol-vdp": "VanDerPol has no F",
+}
+
+
+@pytest.mark.parametrize("cid", list(SAYS))
+def test_the_line_says_what_is_wrong(refused, cid):
+    p = refused[cid][0]
+    assert SAYS[cid] in p.stderr, p.stderr
+    assert "Warning" not in p.stderr, p.stderr
