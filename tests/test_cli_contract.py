@@ -60,6 +60,12 @@ FAILED_RUNS = {
     # RK4 with 1e-9 s internal steps: 1e6 per communication step, over the FMU's budget
     "budget": (["--param", "solver=RK4", "--param", "fixedStep=1e-9"], "step"),
     "heavy": (["--param", "m=1e300"], ""),
+    # the FMI 3.0 file: its parameters are typed Float64 (they were taken for strings and the
+    # figure's title raised), and the set-up check of FMI 2.0 is not made on it (a traceback)
+    "fmi3": (
+        ["--fmu", paths.fmu_dir() / "fmi3" / "InvertedPendulum.fmu", "--param", "phiMax=0.5"],
+        "0.107",
+    ),
 }
 
 

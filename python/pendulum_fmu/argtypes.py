@@ -301,6 +301,16 @@ def add_param_option(ap, help: str | None = None) -> None:
     )
 
 
+#: FMI 3.0's variable types by the FMI 2.0 type that parses them (an FMI 3.0 Float64 was
+#: taken for a string)
+FMI3_TYPES = {
+    **dict.fromkeys(("Float32", "Float64"), "Real"),
+    **dict.fromkeys(
+        ("Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64"), "Integer"
+    ),
+}
+
+
 @dataclass(frozen=True)
 class Declared:
     """An FMU variable's declared type and bounds, from its model description."""
@@ -326,7 +336,7 @@ class Declared:
         items = ()
         if v.type == "Enumeration" and dt is not None:
             items = tuple((it.name, int(it.value)) for it in dt.items)
-        return cls(v.name, v.type, bound("min"), bound("max"), items, owner)
+        return cls(v.name, FMI3_TYPES.get(v.type, v.type), bound("min"), bound("max"), items, owner)
 
     def allowed(self) -> str:
         if self.type == "Real":

@@ -71,9 +71,10 @@ def command(a) -> int:
     csv, png = out / "open_loop.csv", out / "open_loop.png"
     for path in (csv, png):
         argtypes.output_file(path, path.suffix, "--out")
-    params = argtypes.parse_params(a.param, argtypes.declared(Model(fmu, extract_archive=False)))
-    if params:
-        given = " ".join(f"{n}={v}" for n, v in a.param)
+    model = Model(fmu, extract_archive=False)
+    params = argtypes.parse_params(a.param, argtypes.declared(model))
+    if params and str(model.md.fmiVersion).startswith("2"):  # (admission speaks FMI 2.0; an
+        given = " ".join(f"{n}={v}" for n, v in a.param)  # FMI 3.0 refusal is the run's)
         check_accepted(fmu, params, "--param", given, tolerance=a.relative_tolerance)
     log = FmuLog()
     try:
