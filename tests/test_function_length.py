@@ -1,9 +1,6 @@
 """No Python function over 80 lines (the developers' guide), in python/ and tests/: every
 function and method of the tracked .py files, counted from its `def` line to its last line
 (nested functions count in their enclosing function too), parsed with `ast`.
-
-PENDING names the functions over the limit in files whose split is another change's job; each
-shows as an expected failure until it is split, and then as XPASS: remove it from the list.
 """
 
 from __future__ import annotations
@@ -12,18 +9,10 @@ import ast
 import subprocess
 import textwrap
 
-import pytest
-
 from pendulum_fmu import paths
 
 LIMIT = 80
 ROOTS = ("python/", "tests/")
-#: (file, function) over the limit, to be split in their own change
-PENDING = {
-    ("python/pendulum_fmu/sweep/cli.py", "configure"),
-    ("python/pendulum_fmu/sweep/cluster.py", "run_sweep"),
-    ("python/pendulum_fmu/sweep/execute.py", "execute"),
-}
 
 
 def python_files() -> list[str]:
@@ -68,13 +57,8 @@ def test_the_count_sees_a_long_function():
 def test_no_function_is_over_80_lines():
     files = python_files()
     assert "python/pendulum_fmu/master.py" in files and "tests/test_docs.py" in files
-    long = {k: n for k, n in over_limit().items() if k not in PENDING}
+    long = over_limit()
     assert not long, "functions over 80 lines: " + ", ".join(
         f"{f}::{name} ({n} lines)" for (f, name), n in sorted(long.items())
     )
 
-
-@pytest.mark.xfail(reason="functions over 80 lines in files another change splits")
-def test_pending_functions_are_split():
-    still = {k: n for k, n in over_limit().items() if k in PENDING}
-    assert not still, f"still over 80 lines: {still}"

@@ -19,6 +19,10 @@ PULSE_WIDTH = 1e-3  # s
 STOP_TIME = 10.0  # s
 INTERVAL = 1e-3  # s, the communication step and output interval
 
+#: communication steps of one run at most: the masters keep every step's values (1e6
+#: steps: about 50 MB; --t-end 1e5 at 1 ms allocated 4.7 GB up front)
+MAX_STEPS = 1_000_000
+
 THETA0 = math.pi + 0.1  # rad, the closed loop's initial angle
 R_STEP_TIME, R_STEP = 1.0, 0.2  # s, m: the reference step
 
@@ -89,6 +93,29 @@ def simulate(
         output=list(output),
         **kw,
     )
+
+
+class FmuLog:
+    """A logger for fmpy.simulate_fmu(logger=...) that keeps the FMU's messages instead of
+    printing them: (status, text) in `messages`.  The FMU passes each message as a printf
+    format that prints it verbatim ('%' doubled).  FMI 2.0 calls it with (environment,
+    instance, status, category, message), FMI 3.0 with (environment, status, category,
+    message)."""
+
+    WARNING = 1
+
+    def __init__(self):
+        self.messages: list[tuple[int, str]] = []
+
+    def __call__(self, *args):
+        status, message = args[-3], args[-1]
+        text = message.decode("utf-8", "replace") if isinstance(message, bytes) else message
+        self.messages.append((int(status), str(text or "").replace("%%", "%")))
+
+    def last(self, min_status: int = WARNING) -> str:
+        """The last message at min_status or worse ("" when there is none)."""
+        said = [m for s, m in self.messages if s >= min_status]
+        return said[-1] if said else ""
 
 
 def recorded(fmu) -> list[str]:

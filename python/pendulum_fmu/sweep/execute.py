@@ -7,7 +7,7 @@ import math
 import sys
 import time
 
-from pendulum_fmu.argtypes import UsageError
+from pendulum_fmu.argtypes import Interrupted, UsageError
 from pendulum_fmu.progress import Progress
 from pendulum_fmu.sweep.cases import resolve
 from pendulum_fmu.sweep.cluster import Unreachable, connect, run_plain, run_sweep
@@ -71,13 +71,20 @@ def execute(study: Study) -> tuple[list[dict], int]:
                         progress=progress,
                     )
     except KeyboardInterrupt:
-        print(f"\nsweep: stopped; {out.csv} keeps the finished runs: --resume continues")
-        raise SystemExit(130) from None
+        raise Interrupted(
+            f"{out.csv} keeps the finished runs: the same command with --resume continues"
+        ) from None
     finally:
         if client is not None:
             client.close()
-    wall = time.perf_counter() - t0
-    rows = read_csv(out.csv)  # every run: those of this call and those resumed
+    return _report(study, skip, time.perf_counter() - t0)
+
+
+def _report(study: Study, skip: set, wall: float) -> tuple[list[dict], int]:
+    """The rows of the CSV (every run: those of this call and those resumed), the summary on
+    stdout, the heat map, the failures on stderr; (rows, exit code)."""
+    cases, out = study.cases, study.output
+    rows = read_csv(out.csv)
     missing = len(cases) - len(rows)
     done = len(cases) - len(skip) - missing
     print(
