@@ -61,4 +61,3 @@ def test_no_function_is_over_80_lines():
     assert not long, "functions over 80 lines: " + ", ".join(
         f"{f}::{name} ({n} lines)" for (f, name), n in sorted(long.items())
     )
-
