@@ -76,23 +76,30 @@ def simulate(
 ):
     """fmpy.simulate_fmu from t = 0 with an explicit output interval (fmpy would otherwise
     stretch the DefaultExperiment's 1 ms step to keep at most 1000 samples).  output: the
-    variables to record (default: the FMU's inputs and outputs)."""
+    variables to record (default: the FMU's inputs and outputs).  With a `logger`, fmpy's
+    logger proxy is pointed back at a lasting target afterwards (Logbook.repoint_proxy)."""
     import fmpy
+
+    from pendulum_fmu.fmu import LOGBOOK
 
     if output is None:
         output = recorded(fmu)
 
-    return fmpy.simulate_fmu(
-        str(fmu),
-        start_time=0.0,
-        stop_time=stop,
-        output_interval=output_interval,
-        relative_tolerance=relative_tolerance,
-        input=input,
-        start_values=dict(start_values or {}),
-        output=list(output),
-        **kw,
-    )
+    try:
+        return fmpy.simulate_fmu(
+            str(fmu),
+            start_time=0.0,
+            stop_time=stop,
+            output_interval=output_interval,
+            relative_tolerance=relative_tolerance,
+            input=input,
+            start_values=dict(start_values or {}),
+            output=list(output),
+            **kw,
+        )
+    finally:
+        if kw.get("logger") is not None:
+            LOGBOOK.repoint_proxy()
 
 
 class FmuLog:

@@ -26,6 +26,8 @@ class Logbook:
         self.seq = 0
         self.lock = threading.Lock()
         self._callbacks = None
+        self._logger = None
+        self._proxy_target = None
 
     @property
     def installed(self) -> bool:
@@ -67,7 +69,32 @@ class Logbook:
             addLoggerProxy(byref(cb))
             self._keep_alive = (logger, cb)
             self._callbacks = cb
+            self._logger = logger
         return self._callbacks
+
+    def repoint_proxy(self):
+        """Point fmpy's process-wide logger proxy back at a target that lives as long as the
+        process: this logbook's logger once installed, otherwise fmpy's printing logger.
+        fmpy.simulate_fmu(logger=...) points the proxy at callbacks local to that call, so
+        after it returns every instance that logs through fmpy's default callbacks would
+        call freed memory (a segfault when one later logs in the same process)."""
+        import fmpy
+        from fmpy.fmi1 import printLogMessage
+        from fmpy.fmi2 import (
+            fmi2CallbackAllocateMemoryTYPE,
+            fmi2CallbackFreeMemoryTYPE,
+            fmi2CallbackFunctions,
+            fmi2CallbackLoggerTYPE,
+        )
+        from fmpy.logging import addLoggerProxy
+
+        target = self._logger if self.installed else printLogMessage
+        cb = fmi2CallbackFunctions()  # (the proxy takes its logger; the struct keeps the thunk)
+        cb.logger = fmi2CallbackLoggerTYPE(target)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
+        addLoggerProxy(byref(cb))
+        self._proxy_target = cb
 
     def mark(self) -> int:
         with self.lock:
